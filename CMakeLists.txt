@@ -1,0 +1,94 @@
+cmake_minimum_required(VERSION 3.25)
+project(granmix VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(GRANMIX_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(GRANMIX_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(GRANMIX_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GRANMIX_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(GRANMIX_WITH_PORES "Build the CGAL pore analyser" ON)
+option(GRANMIX_WITH_SUNDIALS "Build the SUNDIALS equilibrium check and integrators" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(GRANMIX_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-march=native)
+endif()
+if(GRANMIX_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+# Version string recorded in every run's output.
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE GRANMIX_GIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT GRANMIX_GIT)
+  set(GRANMIX_GIT "unknown")
+endif()
+
+# ---- the engine and everything that needs neither CGAL nor SUNDIALS ----
+file(GLOB GRANMIX_CORE_SOURCES CONFIGURE_DEPENDS
+     src/core/*.cpp src/contact/*.cpp src/integrate/*.cpp src/io/*.cpp
+     src/protocol/*.cpp src/analysis/*.cpp)
+add_library(granmix_core STATIC ${GRANMIX_CORE_SOURCES})
+target_include_directories(granmix_core PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(granmix_core PUBLIC GRANMIX_VERSION="${PROJECT_VERSION}+${GRANMIX_GIT}")
+target_link_libraries(granmix_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+                      PRIVATE HDF5::HDF5 tomlplusplus::tomlplusplus)
+
+# ---- pore analyser (CGAL stays in here) ----
+if(GRANMIX_WITH_PORES)
+  find_package(CGAL REQUIRED)
+  file(GLOB GRANMIX_PORES_SOURCES CONFIGURE_DEPENDS src/pores/*.cpp)
+  add_library(granmix_pores STATIC ${GRANMIX_PORES_SOURCES})
+  target_include_directories(granmix_pores PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(granmix_pores PUBLIC granmix_core PRIVATE CGAL::CGAL)
+  target_compile_definitions(granmix_pores PUBLIC GRANMIX_HAVE_PORES=1)
+endif()
+
+# ---- SUNDIALS solvers (KINSOL certificate, CVODE/ARKODE steppers) ----
+if(GRANMIX_WITH_SUNDIALS)
+  find_package(SUNDIALS REQUIRED)
+  file(GLOB GRANMIX_SUNDIALS_SOURCES CONFIGURE_DEPENDS src/equilibrium/*.cpp)
+  if(GRANMIX_SUNDIALS_SOURCES)
+    add_library(granmix_sundials STATIC ${GRANMIX_SUNDIALS_SOURCES})
+    target_include_directories(granmix_sundials PRIVATE ${CMAKE_SOURCE_DIR}/src)
+    target_link_libraries(granmix_sundials PUBLIC granmix_core
+                          PRIVATE SUNDIALS::kinsol SUNDIALS::cvode SUNDIALS::nvecserial
+                                  SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolspgmr)
+    target_compile_definitions(granmix_sundials PUBLIC GRANMIX_HAVE_SUNDIALS=1)
+  endif()
+endif()
+
+# ---- command line ----
+file(GLOB GRANMIX_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
+add_executable(granmix ${GRANMIX_APP_SOURCES})
+target_include_directories(granmix PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/apps)
+target_link_libraries(granmix PRIVATE granmix_core CLI11::CLI11 tomlplusplus::tomlplusplus)
+if(TARGET granmix_pores)
+  target_link_libraries(granmix PRIVATE granmix_pores)
+endif()
+if(TARGET granmix_sundials)
+  target_link_libraries(granmix PRIVATE granmix_sundials)
+endif()
+
+if(GRANMIX_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRANMIX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,30 @@
+// Sub-commands register themselves here (one file per command), as LAMMPS styles do.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace granmix::cli {
+
+/// setup() adds the sub-command's options and returns the function that runs it.
+using Setup = std::function<std::function<void()>(CLI::App&)>;
+
+struct CommandSpec {
+  std::string name, help;
+  Setup setup;
+  int order;
+};
+
+std::vector<CommandSpec>& registry();
+
+struct Register {
+  Register(std::string name, std::string help, Setup setup, int order = 100) {
+    registry().push_back({std::move(name), std::move(help), std::move(setup), order});
+  }
+};
+
+/// Writes text to `path` through a temporary file renamed into place.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+}  // namespace granmix::cli

@@ -1,0 +1,62 @@
+// granmix command line: see contracts.md for the commands other tools rely on.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <unistd.h>
+
+#include "command.hpp"
+
+namespace granmix::cli {
+
+std::vector<CommandSpec>& registry() {
+  static std::vector<CommandSpec> r;
+  return r;
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error("cannot write " + path);
+    out << text;
+    out.close();
+    if (!out) {
+      std::filesystem::remove(tmp);
+      throw std::runtime_error("cannot write " + path);
+    }
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace granmix::cli
+
+int main(int argc, char** argv) {
+  using namespace granmix::cli;
+  CLI::App app{"granmix: DEM of bidisperse granular mixtures (Kumar et al., Powder Technology 2016)"};
+  app.set_version_flag("--version", std::string(GRANMIX_VERSION));
+  app.require_subcommand(1);
+  auto& reg = registry();
+  std::sort(reg.begin(), reg.end(), [](const CommandSpec& a, const CommandSpec& b) {
+    return a.order != b.order ? a.order < b.order : a.name < b.name;
+  });
+  std::vector<std::pair<CLI::App*, std::function<void()>>> runners;
+  for (auto& c : reg) {
+    CLI::App* sub = app.add_subcommand(c.name, c.help);
+    runners.emplace_back(sub, c.setup(*sub));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& [sub, run] : runners)
+      if (sub->parsed()) run();
+  } catch (const std::exception& e) {
+    std::cerr << "granmix: error: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}

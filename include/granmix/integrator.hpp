@@ -1,0 +1,37 @@
+// Time steppers behind one ODE-style interface: the state is (x, v, box, t) held by System,
+// the rate function is System::compute_forces (dx/dt = v, dv/dt = F/m), and a stepper
+// advances the state by dt. Other integrators (e.g. SUNDIALS adapters) plug in here.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "granmix/system.hpp"
+
+namespace granmix {
+
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+  virtual std::string name() const = 0;
+  /// Advances the system by one step of size dt (s).
+  virtual void step(System& sys, double dt) = 0;
+  /// Forgets cached forces (call after the state was changed from outside).
+  virtual void reset() {}
+};
+
+/// Velocity Verlet (kick-drift-kick). The box deforms with its strain rate during the drift:
+/// L_k and every x_k scale by exp(rate_k dt) (affine remap). Forces that depend on velocity
+/// (dashpot, background damping) see the half-step velocity, as in LAMMPS' fix nve.
+class VelocityVerlet final : public Stepper {
+ public:
+  std::string name() const override { return "velocity-verlet"; }
+  void step(System& sys, double dt) override;
+  void reset() override { have_forces_ = false; }
+
+ private:
+  bool have_forces_ = false;
+};
+
+std::unique_ptr<Stepper> make_stepper(const std::string& name);
+
+}  // namespace granmix

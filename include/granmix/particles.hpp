@@ -1,0 +1,33 @@
+// Particle data as structure of arrays: every field is one contiguous array.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "granmix/vec3.hpp"
+
+namespace granmix {
+
+enum Species : std::int32_t { kSpeciesA = 0, kSpeciesB = 1 };
+
+/// Structure of arrays. Velocities are peculiar (relative to the affine field of the box).
+/// `id` maps the current storage slot to the particle's index in the input (snapshot) order,
+/// so that spatial re-sorting never changes what outputs call particle i.
+struct Particles {
+  std::vector<Vec3> position;      ///< m, wrapped into the box
+  std::vector<Vec3> velocity;      ///< m/s, relative to the affine field
+  std::vector<Vec3> force;         ///< N, total force of the last evaluation
+  std::vector<double> radius;      ///< m
+  std::vector<double> inv_mass;    ///< 1/kg (0 would pin a particle)
+  std::vector<std::int32_t> species;
+  std::vector<std::int64_t> id;
+
+  std::size_t size() const { return position.size(); }
+  void resize(std::size_t n) {
+    position.resize(n); velocity.resize(n); force.resize(n);
+    radius.resize(n); inv_mass.resize(n); species.resize(n); id.resize(n);
+  }
+  /// Applies a permutation: new slot s holds old slot perm[s].
+  void permute(const std::vector<std::uint32_t>& perm);
+};
+
+}  // namespace granmix

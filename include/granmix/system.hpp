@@ -1,0 +1,81 @@
+// The simulated system: particles + periodic box + material + neighbour list, and the force
+// evaluation ("rate function" of the ODE dx/dt = v, dv/dt = F(x, v)/m).
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+
+#include "granmix/box.hpp"
+#include "granmix/material.hpp"
+#include "granmix/neighbor_list.hpp"
+#include "granmix/particles.hpp"
+#include "granmix/snapshot.hpp"
+
+namespace granmix {
+
+/// Contact type of a pair by species: 0 = AA, 1 = AB, 2 = BB.
+inline int contact_type(std::int32_t si, std::int32_t sj) { return (si != 0) + (sj != 0); }
+
+/// What one force evaluation measured (over the contacts with overlap > 0).
+struct ForceStats {
+  std::size_t contacts = 0;
+  double potential = 0.0;                         ///< J, elastic energy
+  std::array<double, 3> virial{0, 0, 0};          ///< sum over contacts of l . f (J) per type AA, AB, BB
+  double max_overlap_ratio = 0.0;                 ///< max delta / min(r_i, r_j)
+  double virial_total() const { return virial[0] + virial[1] + virial[2]; }
+};
+
+struct SystemOptions {
+  std::string detector = "hgrid";
+  /// Verlet skin as a multiple of the smallest radius; 0 = detect every step.
+  double skin_factor = 0.4;
+  /// Re-sort particle storage by grid cell every this many list rebuilds (0 = never).
+  int sort_every_rebuilds = 20;
+};
+
+class System {
+ public:
+  System(const Snapshot& s, SystemOptions opt = {});
+
+  Particles particles;
+  Box box;
+  Material material;
+  double time = 0.0;
+  std::int64_t step = 0;
+  std::string stage;
+
+  /// Recomputes every force (contact law + background damping) and the stats.
+  void compute_forces();
+  const ForceStats& stats() const { return stats_; }
+  NeighborList& neighbor_list() { return *nlist_; }
+  const SystemOptions& options() const { return opt_; }
+
+  double kinetic_energy() const;  ///< J, of the peculiar velocities
+  double solid_volume() const;    ///< m^3, sum of sphere volumes
+  double volume_fraction() const { return solid_volume() / box.volume(); }
+  /// Pressure P = tr(sigma)/3 (Pa) from the last force evaluation (contact part only).
+  double pressure() const { return stats_.virial_total() / (3.0 * box.volume()); }
+  /// Largest stable-by-default time step: min t_c / 50 over the masses present.
+  double default_time_step(double fraction = 1.0 / 50.0) const;
+  double min_contact_duration() const;
+
+  /// Scales the box affinely by factor s per axis (positions follow).
+  void scale_box(const Vec3& s);
+  /// Sets every particle's mass from density (undoes mass scaling).
+  void reset_masses();
+  /// Multiplies the mass of species B by `factor` (density scaling of the fines).
+  void scale_mass(std::int32_t species, double factor);
+
+  /// The state in input order, as a snapshot.
+  Snapshot snapshot() const;
+  /// Spatially re-sorts storage (by cell of a grid of edge ~ 2 r_min); ids keep input order.
+  void sort_spatially();
+
+ private:
+  SystemOptions opt_;
+  std::unique_ptr<NeighborList> nlist_;
+  ForceStats stats_;
+  std::size_t last_sort_rebuild_ = 0;
+};
+
+}  // namespace granmix

@@ -1,0 +1,42 @@
+#include "granmix/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granmix {
+
+NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin) : det_(std::move(det)), skin_(skin) {}
+
+std::size_t NeighborList::memory_bytes() const {
+  return pairs_.capacity() * sizeof(Pair) + x0_.capacity() * sizeof(Vec3) + det_->memory_bytes();
+}
+
+bool NeighborList::update(const Box& box, const Particles& p, bool force) {
+  const Vec3& L = box.lengths();
+  if (built_ && !force && skin_ > 0) {
+    // Affine part: a pair at distance <= max_cut_ moves closer by at most max_cut_ (1 - L/L0).
+    double shrink = 0.0;
+    for (int k = 0; k < 3; ++k) shrink = std::max(shrink, 1.0 - L[k] / L0_[k]);
+    const double budget = skin_ - max_cut_ * std::max(0.0, shrink);
+    if (budget > 0) {
+      const Vec3 s{L.x / L0_.x, L.y / L0_.y, L.z / L0_.z};
+      const double lim2 = 0.25 * budget * budget;
+      bool ok = true;
+      const std::size_t n = p.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 d = box.minimum_image(p.position[i] - cmul(x0_[i], s));
+        if (norm2(d) > lim2) { ok = false; break; }
+      }
+      if (ok) return false;
+    }
+  }
+  det_->find_pairs(box, p.position, p.radius, skin_, pairs_);
+  x0_ = p.position;
+  L0_ = L;
+  max_cut_ = 2.0 * (p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0) + skin_;
+  built_ = true;
+  ++rebuilds_;
+  return true;
+}
+
+}  // namespace granmix

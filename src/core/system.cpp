@@ -1,0 +1,166 @@
+#include "granmix/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "granmix/contact_law.hpp"
+
+namespace granmix {
+
+System::System(const Snapshot& s, SystemOptions opt) : opt_(std::move(opt)) {
+  s.validate();
+  box = s.box;
+  material = s.material;
+  material.validate();
+  time = s.time;
+  step = s.step;
+  stage = s.stage;
+  const std::size_t n = s.size();
+  particles.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    particles.position[i] = box.wrap(s.position[i]);
+    particles.velocity[i] = s.velocity.empty() ? Vec3{} : s.velocity[i];
+    particles.radius[i] = s.radius[i];
+    particles.species[i] = s.species[i];
+    particles.id[i] = std::int64_t(i);
+  }
+  reset_masses();
+  const double rmin = n ? *std::min_element(particles.radius.begin(), particles.radius.end()) : 0.0;
+  if (opt_.skin_factor < 0) throw std::invalid_argument("skin_factor must be >= 0");
+  nlist_ = std::make_unique<NeighborList>(make_detector(opt_.detector), opt_.skin_factor * rmin);
+}
+
+void System::reset_masses() {
+  for (std::size_t i = 0; i < particles.size(); ++i) particles.inv_mass[i] = 1.0 / material.mass(particles.radius[i]);
+}
+
+void System::scale_mass(std::int32_t sp, double factor) {
+  if (!(factor > 0)) throw std::invalid_argument("mass scaling factor must be > 0");
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    if (particles.species[i] == sp) particles.inv_mass[i] /= factor;
+}
+
+void System::compute_forces() {
+  if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
+      nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)) {
+    sort_spatially();
+    nlist_->update(box, particles, true);
+    last_sort_rebuild_ = nlist_->rebuilds();
+  }
+  const LinearSpringDashpot law(material);
+  const double gb = material.background_viscosity;
+  const std::size_t n = particles.size();
+  const Vec3* x = particles.position.data();
+  const Vec3* v = particles.velocity.data();
+  const double* r = particles.radius.data();
+  const std::int32_t* sp = particles.species.data();
+  Vec3* f = particles.force.data();
+  for (std::size_t i = 0; i < n; ++i) f[i] = -gb * v[i];
+  const Vec3 rate = box.strain_rate();
+  ForceStats st;
+  double maxov = 0.0;
+  for (const Pair& pr : nlist_->pairs()) {
+    const std::uint32_t i = pr.i, j = pr.j;
+    const Vec3 d = box.minimum_image_wrapped(x[i] - x[j]);
+    const double cut = r[i] + r[j];
+    const double r2 = norm2(d);
+    if (r2 >= cut * cut) continue;
+    const double dist = std::sqrt(r2);
+    const double delta = cut - dist;
+    const Vec3 nrm = d * (1.0 / dist);
+    // relative velocity including the affine field of the deforming box
+    const Vec3 vrel = v[i] - v[j] + cmul(rate, d);
+    const double delta_dot = -dot(vrel, nrm);
+    const double fn = law.normal_force(delta, delta_dot);
+    const Vec3 F = fn * nrm;
+    f[i] += F;
+    f[j] -= F;
+    ++st.contacts;
+    st.potential += law.potential(delta);
+    st.virial[contact_type(sp[i], sp[j])] += fn * dist;
+    maxov = std::max(maxov, delta / std::min(r[i], r[j]));
+  }
+  st.max_overlap_ratio = maxov;
+  stats_ = st;
+}
+
+double System::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    e += 0.5 * norm2(particles.velocity[i]) / particles.inv_mass[i];
+  return e;
+}
+
+double System::solid_volume() const {
+  double v = 0.0;
+  for (double r : particles.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v;
+}
+
+double System::min_contact_duration() const {
+  // the two lightest particles form the pair with the smallest reduced mass
+  double m1 = INFINITY, m2 = INFINITY;
+  for (double im : particles.inv_mass) {
+    const double m = 1.0 / im;
+    if (m < m1) { m2 = m1; m1 = m; }
+    else if (m < m2) m2 = m;
+  }
+  if (!std::isfinite(m1)) throw std::logic_error("system has no particles");
+  if (!std::isfinite(m2)) m2 = m1;
+  return material.contact_duration(Material::reduced_mass(m1, m2));
+}
+
+double System::default_time_step(double fraction) const { return fraction * min_contact_duration(); }
+
+void System::scale_box(const Vec3& s) {
+  const Vec3 L = box.lengths();
+  box.set_lengths(cmul(L, s));
+  for (auto& p : particles.position) p = box.wrap(cmul(p, s));
+}
+
+Snapshot System::snapshot() const {
+  Snapshot s;
+  s.box = Box(box.lengths());
+  const std::size_t n = particles.size();
+  s.position.resize(n);
+  s.velocity.resize(n);
+  s.radius.resize(n);
+  s.species.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = std::size_t(particles.id[k]);
+    s.position[i] = particles.position[k];
+    s.velocity[i] = particles.velocity[k];
+    s.radius[i] = particles.radius[k];
+    s.species[i] = particles.species[k];
+  }
+  s.material = material;
+  s.time = time;
+  s.step = step;
+  s.stage = stage;
+  return s;
+}
+
+void System::sort_spatially() {
+  const std::size_t n = particles.size();
+  if (n < 2) return;
+  const double rmin = *std::min_element(particles.radius.begin(), particles.radius.end());
+  const Vec3& L = box.lengths();
+  std::uint64_t nc[3];
+  for (int k = 0; k < 3; ++k)
+    nc[k] = std::uint64_t(std::clamp(std::floor(L[k] / (2.0 * rmin)), 1.0, 2048.0));
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& p = particles.position[i];
+    std::uint64_t c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::min<std::uint64_t>(nc[k] - 1, std::uint64_t(p[k] / L[k] * nc[k]));
+    key[i] = (c[2] * nc[1] + c[1]) * nc[0] + c[0];
+  }
+  std::vector<std::uint32_t> perm(n);
+  std::iota(perm.begin(), perm.end(), 0u);
+  std::stable_sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  particles.permute(perm);
+}
+
+}  // namespace granmix

@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test program per part of src/, each built from every .cpp in its folder.
+function(granmix_test part)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${part} ${srcs})
+  target_include_directories(test_${part} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${part} PRIVATE granmix_core GTest::gtest_main ${ARGN})
+  target_compile_definitions(test_${part} PRIVATE GRANMIX_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+                             GRANMIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             GRANMIX_EXE="$<TARGET_FILE:granmix>")
+  gtest_discover_tests(test_${part} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+granmix_test(core)
+granmix_test(contact)
+granmix_test(integrate)
+granmix_test(io)
+granmix_test(analysis)
+granmix_test(protocol)
+granmix_test(apps)
+if(TARGET granmix_pores)
+  granmix_test(pores granmix_pores)
+endif()
+if(TARGET granmix_sundials)
+  granmix_test(equilibrium granmix_sundials)
+endif()
