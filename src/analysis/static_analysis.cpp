@@ -1,0 +1,266 @@
+// Static analysis of one packing (include/granmix/analysis.hpp; formulas in docs/analysis.md).
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "granmix/analysis.hpp"
+#include "granmix/rattlers.hpp"
+#include "granmix/system.hpp"
+#include "granmix/theory.hpp"
+
+namespace granmix {
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = std::numbers::pi;
+
+double sphere_volume(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
+double ratio_or_nan(double a, double b) { return b != 0 ? a / b : kNaN; }
+
+void add_nn(Tensor3& t, const Vec3& n, double w) {
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) t[a][b] += w * n[a] * n[b];
+}
+double trace(const Tensor3& t) { return t[0][0] + t[1][1] + t[2][2]; }
+}  // namespace
+
+StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contacts, const AnalysisOptions& opt) {
+  const std::size_t n = s.size();
+  if (s.radius.size() != n || s.species.size() != n)
+    throw std::invalid_argument("analyze_static: position, radius and species differ in length");
+  StaticAnalysis a;
+  a.stiffness = opt.stiffness > 0 ? opt.stiffness : s.material.stiffness;
+  const double k = a.stiffness;
+  const double V = s.box.volume();
+  a.volume = V;
+  a.N = n;
+
+  for (const auto& c : contacts) {
+    if (c.i >= n || c.j >= n || c.i == c.j)
+      throw std::invalid_argument("analyze_static: contact (" + std::to_string(c.i) + ", " + std::to_string(c.j) +
+                                  ") does not name two distinct particles of the snapshot");
+    if (!(c.overlap > 0) || !std::isfinite(c.overlap))
+      throw std::invalid_argument("analyze_static: contact with non-positive or non-finite overlap");
+  }
+
+  // ---- contacts per particle, rattlers (non_rattler_mask: iterative removal) ----
+  std::vector<std::uint32_t> cp(n, 0), cs(n, 0);
+  for (const auto& c : contacts) { ++cp[c.i]; ++cp[c.j]; }
+  const std::vector<std::uint8_t> keep = non_rattler_mask(n, contacts, opt.min_contacts);
+  for (const auto& c : contacts)
+    if (keep[c.i] && keep[c.j]) { ++cs[c.i]; ++cs[c.j]; ++a.contacts4; }
+  a.contacts = contacts.size();
+  a.M = 2 * a.contacts;
+  a.M4 = 2 * a.contacts4;
+
+  // ---- counts, species radii, moments, volume fractions, fabric (particle sums) ----
+  double sum_rA = 0, sum_rB = 0;
+  double s1 = 0, s2 = 0, s3 = 0, t1 = 0, t2 = 0, t3 = 0;
+  double vol_all = 0, vol_nr = 0, fv = 0, fvt = 0;
+  double csA = 0, csB = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = s.radius[i], vp = sphere_volume(r);
+    const bool is_a = s.species[i] == 0;
+    if (is_a) { ++a.N_A_total; sum_rA += r; } else { ++a.N_B_total; sum_rB += r; }
+    t1 += r; t2 += r * r; t3 += r * r * r;
+    vol_all += vp;
+    fvt += vp * cp[i];
+    if (keep[i]) {
+      if (is_a) { ++a.N_A; csA += cs[i]; } else { ++a.N_B; csB += cs[i]; }
+      s1 += r; s2 += r * r; s3 += r * r * r;
+      vol_nr += vp;
+      fv += vp * cs[i];
+    }
+  }
+  a.N4 = a.N_A + a.N_B;
+  a.C = n ? double(a.M) / double(n) : kNaN;
+  a.C_star = a.N4 ? double(a.M4) / double(a.N4) : 0.0;  // no network: C* = 0 (documented)
+  a.C_star_A = a.N_A ? csA / double(a.N_A) : kNaN;
+  a.C_star_B = a.N_B ? csB / double(a.N_B) : kNaN;
+  a.beta = n ? double(a.N_B_total) / double(n) : kNaN;
+  a.r_A = a.N_A_total ? sum_rA / double(a.N_A_total) : kNaN;
+  a.r_B = a.N_B_total ? sum_rB / double(a.N_B_total) : kNaN;
+  a.size_ratio = a.r_B / a.r_A;
+  const double n4 = double(a.N4);
+  a.f_A = a.N4 ? double(a.N_A) / n4 : kNaN;
+  a.f_B = a.N4 ? double(a.N_B) / n4 : kNaN;
+  a.mean_r = a.N4 ? s1 / n4 : kNaN;
+  a.mean_r2 = a.N4 ? s2 / n4 : kNaN;
+  a.mean_r3 = a.N4 ? s3 / n4 : kNaN;
+  a.mean_r_T = n ? t1 / double(n) : kNaN;
+  a.mean_r2_T = n ? t2 / double(n) : kNaN;
+  a.mean_r3_T = n ? t3 / double(n) : kNaN;
+  a.O1 = theory::O1({a.mean_r, a.mean_r2, a.mean_r3});
+  a.O2 = theory::O2({a.mean_r, a.mean_r2, a.mean_r3});
+  a.O1T = theory::O1({a.mean_r_T, a.mean_r2_T, a.mean_r3_T});
+  a.O2T = theory::O2({a.mean_r_T, a.mean_r2_T, a.mean_r3_T});
+  a.nu = vol_all / V;
+  a.nu_star = vol_nr / V;  // = N4 (4 pi/3) <r^3> / V
+  a.Fv = fv / V;
+  a.FvT = fvt / V;
+  a.g3 = ratio_or_nan(a.Fv, a.nu_star * a.C_star);
+
+  // ---- appendix B: space angles with <r> over non-rattlers, measured compacity ratio ----
+  a.Omega_A = theory::Omega(a.r_A, a.mean_r);
+  a.Omega_B = theory::Omega(a.r_B, a.mean_r);
+  a.cs_A = theory::linear_compacity(a.Omega_A, a.C_star_A);
+  a.cs_B = theory::linear_compacity(a.Omega_B, a.C_star_B);
+  a.chi = a.cs_B / a.cs_A;
+
+  // ---- contact sums: fabric tensors, stress, per-type pressure, M4 decomposition ----
+  double sl = 0, sd = 0, sd2 = 0, sld = 0;
+  std::vector<double> overlap_sum(n, 0.0);  // sum of delta over the stable contacts of p
+  for (const auto& c : contacts) {
+    const Vec3 d = s.box.minimum_image(s.position[c.j] - s.position[c.i]);
+    const double dist = norm(d);
+    if (!(dist > 0)) throw std::invalid_argument("analyze_static: two particles at the same position");
+    const Vec3 nv = d / dist;
+    const double f = k * c.overlap;  // elastic normal force only (static analysis)
+    const double w = dist * f / V;
+    add_nn(a.sigma, nv, w);
+    a.P_type[contact_type(s.species[c.i], s.species[c.j])] += w / 3.0;
+    add_nn(a.fabric_T, nv, (sphere_volume(s.radius[c.i]) + sphere_volume(s.radius[c.j])) / V);
+    if (keep[c.i] && keep[c.j]) {
+      add_nn(a.fabric, nv, (sphere_volume(s.radius[c.i]) + sphere_volume(s.radius[c.j])) / V);
+      a.P4 += w / 3.0;
+      sl += dist; sd += c.overlap; sd2 += c.overlap * c.overlap; sld += dist * c.overlap;
+      overlap_sum[c.i] += c.overlap;
+      overlap_sum[c.j] += c.overlap;
+    }
+  }
+  a.P = trace(a.sigma) / 3.0;
+  a.p_n = 2.0 * a.r_A * a.P / k;
+  a.p = 2.0 * a.mean_r * a.P / k;
+  a.p4 = 2.0 * a.mean_r * a.P4 / k;
+
+  const double m4 = double(a.contacts4);
+  if (a.contacts4) {
+    a.mean_l = sl / m4;
+    a.mean_delta = sd / m4;
+    a.mean_delta2 = sd2 / m4;
+    a.cov_l_delta = sld / m4 - a.mean_l * a.mean_delta;
+  } else {
+    a.mean_l = a.mean_delta = a.mean_delta2 = a.cov_l_delta = kNaN;
+  }
+  a.term_mean = a.mean_r * a.mean_l * a.mean_delta / a.mean_r3;
+  a.term_fluct = a.mean_r * a.cov_l_delta / a.mean_r3;
+  a.mean_Delta = a.mean_delta / a.mean_r;
+
+  // ---- appendix C: g_p, b_p (Eq. pfinaleqn1) and g_p under delta_p ~ C_p^2 (Eq. g_pdefnbi21) ----
+  if (a.N4 && a.contacts4) {
+    double sxphi = 0, sx3 = 0, src2 = 0, sc2 = 0;
+    const double norm_phi = a.C_star * a.mean_delta;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!keep[i]) continue;
+      const double xi = s.radius[i] / a.mean_r;
+      sxphi += xi * overlap_sum[i] / norm_phi;
+      sx3 += xi * xi * xi;
+      const double c2 = double(cs[i]) * double(cs[i]);
+      src2 += s.radius[i] * c2;
+      sc2 += c2;
+    }
+    const double mean_xi3 = sx3 / n4;
+    a.g_p = (sxphi / n4) / mean_xi3;
+    const double mD2 = a.mean_delta2 / (a.mean_r * a.mean_r);
+    a.b_p = mD2 / (mean_xi3 * a.mean_Delta * a.mean_Delta);
+    a.g_p_contacts = a.mean_r * a.mean_r / a.mean_r3 * (src2 / sc2);
+  } else {
+    a.g_p = a.b_p = a.g_p_contacts = kNaN;
+  }
+
+  if (opt.per_particle) {
+    a.contacts_per_particle = std::move(cp);
+    a.stable_contacts = std::move(cs);
+    a.non_rattler = keep;
+  }
+  return a;
+}
+
+StaticAnalysis analyze_static(const Snapshot& s, const std::string& detector, const AnalysisOptions& opt) {
+  auto det = make_detector(detector);
+  const auto c = find_contacts(*det, s.box, s.position, s.radius);
+  return analyze_static(s, c, opt);
+}
+
+nlohmann::json to_json_object(const StaticAnalysis& a, bool per_particle) {
+  nlohmann::json j;
+  // counts
+  j["N"] = a.N;
+  j["N_A_total"] = a.N_A_total;
+  j["N_B_total"] = a.N_B_total;
+  j["N_A"] = a.N_A;
+  j["N_B"] = a.N_B;
+  j["N4"] = a.N4;
+  j["contacts"] = a.contacts;
+  j["contacts4"] = a.contacts4;
+  j["M"] = a.M;
+  j["M4"] = a.M4;
+  j["C"] = a.C;
+  j["C_star"] = a.C_star;
+  j["C_star_A"] = a.C_star_A;
+  j["C_star_B"] = a.C_star_B;
+  j["beta"] = a.beta;
+  // radii and moments
+  j["r_A"] = a.r_A;
+  j["r_B"] = a.r_B;
+  j["size_ratio"] = a.size_ratio;
+  j["f_A"] = a.f_A;
+  j["f_B"] = a.f_B;
+  j["mean_r"] = a.mean_r;
+  j["mean_r2"] = a.mean_r2;
+  j["mean_r3"] = a.mean_r3;
+  j["mean_r_T"] = a.mean_r_T;
+  j["mean_r2_T"] = a.mean_r2_T;
+  j["mean_r3_T"] = a.mean_r3_T;
+  j["O1"] = a.O1;
+  j["O2"] = a.O2;
+  j["O1T"] = a.O1T;
+  j["O2T"] = a.O2T;
+  // volume fractions and fabric
+  j["volume"] = a.volume;
+  j["nu"] = a.nu;
+  j["nu_star"] = a.nu_star;
+  j["Fv"] = a.Fv;
+  j["FvT"] = a.FvT;
+  j["fabric"] = a.fabric;
+  j["fabric_T"] = a.fabric_T;
+  j["g3"] = a.g3;
+  j["Omega_A"] = a.Omega_A;
+  j["Omega_B"] = a.Omega_B;
+  j["cs_A"] = a.cs_A;
+  j["cs_B"] = a.cs_B;
+  j["chi"] = a.chi;
+  // stress
+  j["stiffness"] = a.stiffness;
+  j["sigma"] = a.sigma;
+  j["P"] = a.P;
+  j["P_AA"] = a.P_type[0];
+  j["P_AB"] = a.P_type[1];
+  j["P_BB"] = a.P_type[2];
+  j["P4"] = a.P4;
+  j["p_n"] = a.p_n;
+  j["p"] = a.p;
+  j["p4"] = a.p4;
+  j["mean_l"] = a.mean_l;
+  j["mean_delta"] = a.mean_delta;
+  j["mean_delta2"] = a.mean_delta2;
+  j["cov_l_delta"] = a.cov_l_delta;
+  j["term_mean"] = a.term_mean;
+  j["term_fluct"] = a.term_fluct;
+  j["mean_Delta"] = a.mean_Delta;
+  j["g_p"] = a.g_p;
+  j["b_p"] = a.b_p;
+  j["g_p_contacts"] = a.g_p_contacts;
+  if (per_particle) {
+    j["contacts_per_particle"] = a.contacts_per_particle;
+    j["stable_contacts"] = a.stable_contacts;
+    j["non_rattler"] = a.non_rattler;
+  }
+  return j;
+}
+
+void to_json(nlohmann::json& j, const StaticAnalysis& a) { j = to_json_object(a, false); }
+
+}  // namespace granmix
