@@ -1,0 +1,71 @@
+// Configuration of `granmix run` and `granmix sweep` (contracts.md "Configuration (TOML)").
+// Every key has the paper's value as default; unknown keys are errors that name them.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "granmix/material.hpp"
+
+namespace granmix {
+
+struct MixtureConfig {
+  int n_a = 1000;          ///< N_A^T, coarse particles
+  int n_b = 50;            ///< N_B^T, fines; r_B follows from phi (Eq. radiusratio)
+  double phi = 0.05;       ///< V_B / V_A (Eq. phidefn)
+  double r_a = 1.5e-3;     ///< m
+  std::uint64_t seed = 1;
+  double size_ratio() const;  ///< r_B / r_A = (phi n_a / n_b)^(1/3)
+  double beta() const { return double(n_b) / double(n_a + n_b); }
+};
+
+struct ProtocolConfig {
+  double nu_init = 0.3;    ///< random gas
+  double nu_0 = 0.64;      ///< end of the preparation compression and of unloading
+  double nu_max = 0.82;
+  std::vector<double> nu_states{0.69, 0.72, 0.75, 0.78, 0.80, 0.82};
+  /// Volumetric strain rate of loading and unloading, in units of 1/t_c(AA):
+  /// eps_dot_v * t_c(AA). 1e-4 keeps the inertial number I <= 1e-3 in the dense part.
+  double strain_rate_tc = 1e-4;
+  /// Rate of the preparation compression of the gas to nu_0 (units of 1/t_c(AA)).
+  double prep_rate_tc = 1e-3;
+  double randomize_tc = 200;        ///< gas mixing time at nu_init, in t_c(AA)
+  double gas_speed = 0.0;           ///< initial rms speed (m/s); 0: sqrt(k/m_A) * r_A * 0.01
+  /// Relaxation: "damped" (the paper: damped dynamics at constant volume) or "fire".
+  std::string relax_method = "damped";
+  double relax_ke_ratio = 1e-9;     ///< stop when E_kin / E_pot below this ...
+  double relax_force_tol = 1e-4;    ///< ... and max |F_i| / <|f_c|> over non-rattlers below this
+  double relax_max_tc = 6000;       ///< give up after this time (t_c(AA)); state flagged
+  double relax_prep_tc = 1000;      ///< relaxation at nu_0 after the preparation (t_c(AA))
+  double dnu = 1.5e-4;              ///< volumetric perturbation for K (paper: d nu ~ 0.00015)
+  double mass_scaling = 1.0;        ///< multiply the mass of B in quasi-static stages (1 = off)
+  double dt_fraction = 1.0 / 50.0;  ///< dt = dt_fraction * min t_c
+  std::string detector = "hgrid";
+  double skin = 0.4;                ///< Verlet skin in units of the smallest radius
+  double pv_every_tc = 10;          ///< sampling interval of the p-V curve (t_c(AA))
+  bool remove_fines_state = true;   ///< also measure K with all B removed (beta -> 1 limit)
+};
+
+struct SweepConfig {
+  std::vector<int> n_b{50, 400, 1500, 4000, 22500};
+  std::vector<std::uint64_t> seeds{1};
+  int jobs = 2;  ///< runs in parallel
+};
+
+struct RunConfig {
+  MixtureConfig mixture;
+  Material material;
+  ProtocolConfig protocol;
+  SweepConfig sweep;
+  std::string source_text;  ///< the TOML as given
+};
+
+/// Parses TOML text; throws std::invalid_argument naming the bad key.
+RunConfig parse_config(const std::string& toml_text, const std::string& origin = "config");
+RunConfig load_config(const std::string& path);
+/// Canonical TOML of every setting (what a run records).
+std::string to_toml(const RunConfig& c);
+/// Throws std::invalid_argument naming the key when a value is out of range.
+void validate(const RunConfig& c);
+
+}  // namespace granmix

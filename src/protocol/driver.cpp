@@ -1,0 +1,160 @@
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "granmix/protocol.hpp"
+#include "granmix/rattlers.hpp"
+
+namespace granmix {
+
+StaticResidual static_residual(System& sys) {
+  sys.neighbor_list().update(sys.box, sys.particles);
+  const auto& p = sys.particles;
+  const std::size_t n = p.size();
+  std::vector<Contact> contacts;
+  for (const Pair& pr : sys.neighbor_list().pairs()) {
+    const Vec3 d = sys.box.minimum_image_wrapped(p.position[pr.i] - p.position[pr.j]);
+    const double cut = p.radius[pr.i] + p.radius[pr.j];
+    const double r2 = norm2(d);
+    if (r2 < cut * cut) contacts.push_back({pr.i, pr.j, cut - std::sqrt(r2)});
+  }
+  const auto keep = non_rattler_mask(n, contacts);
+  std::vector<Vec3> f(n);
+  double fsum = 0.0;
+  std::size_t nc = 0;
+  const double k = sys.material.stiffness;
+  for (const auto& c : contacts) {
+    if (!keep[c.i] || !keep[c.j]) continue;
+    const Vec3 d = sys.box.minimum_image_wrapped(p.position[c.i] - p.position[c.j]);
+    const Vec3 F = (k * c.overlap / norm(d)) * d;
+    f[c.i] += F;
+    f[c.j] -= F;
+    fsum += k * c.overlap;
+    ++nc;
+  }
+  StaticResidual r;
+  r.contacts = nc;
+  r.mean_contact_force = nc ? fsum / double(nc) : 0.0;
+  double fmax = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (keep[i]) { ++r.non_rattlers; fmax = std::max(fmax, norm(f[i])); }
+  r.max_force_ratio = r.mean_contact_force > 0 ? fmax / r.mean_contact_force : 0.0;
+  return r;
+}
+
+std::array<double, 3> elastic_pressure_by_type(System& sys) {
+  sys.neighbor_list().update(sys.box, sys.particles);
+  const auto& p = sys.particles;
+  std::array<double, 3> w{0, 0, 0};
+  for (const Pair& pr : sys.neighbor_list().pairs()) {
+    const Vec3 d = sys.box.minimum_image_wrapped(p.position[pr.i] - p.position[pr.j]);
+    const double cut = p.radius[pr.i] + p.radius[pr.j];
+    const double r2 = norm2(d);
+    if (r2 >= cut * cut) continue;
+    const double l = std::sqrt(r2);
+    w[contact_type(p.species[pr.i], p.species[pr.j])] += sys.material.stiffness * (cut - l) * l;
+  }
+  const double s = 1.0 / (3.0 * sys.box.volume());
+  for (auto& x : w) x *= s;
+  return w;
+}
+
+Driver::Driver(System& sys, double dt, double sample_every, std::unique_ptr<Stepper> stepper)
+    : sys_(sys), dt_(dt), sample_every_(sample_every), stepper_(stepper ? std::move(stepper) : make_stepper("velocity-verlet")) {
+  if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("driver: time step must be > 0");
+  next_sample_ = sys_.time;
+  last_good_ = sys_.snapshot();
+}
+
+void Driver::check_and_sample(const std::string& stage, double fraction) {
+  const double ke = sys_.kinetic_energy();
+  const ForceStats& st = sys_.stats();
+  std::string cause;
+  if (!std::isfinite(ke) || !std::isfinite(st.potential)) cause = "non-finite energy";
+  else if (st.max_overlap_ratio > 0.5)
+    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius";
+  if (!cause.empty()) {
+    std::ostringstream os;
+    os << "unstable dynamics in stage '" << stage << "' at t = " << sys_.time << " s (step " << sys_.step
+       << "): " << cause << "; the time step dt = " << dt_ << " s is too large for this state: try dt <= "
+       << 0.5 * dt_ << " s (protocol.dt_fraction halved)";
+    throw InstabilityError(os.str(), 0.5 * dt_, last_good_);
+  }
+  last_good_ = sys_.snapshot();
+  for (auto* o : observers_) o->sample(sys_, stage, fraction);
+}
+
+void Driver::advance(const std::string& stage, double fraction) {
+  stepper_->step(sys_, dt_);
+  ++steps_;
+  if (sys_.time >= next_sample_) {
+    next_sample_ = sys_.time + sample_every_;
+    check_and_sample(stage, fraction);
+  }
+}
+
+void Driver::run(double duration, const std::string& stage) {
+  sys_.stage = stage;
+  sys_.box.set_isotropic_strain_rate(0.0);
+  const std::int64_t n = std::int64_t(std::llround(duration / dt_));
+  for (std::int64_t k = 0; k < n; ++k) advance(stage, double(k + 1) / double(n));
+}
+
+void Driver::deform_to(double nu_target, double rate_v, const std::string& stage) {
+  sys_.stage = stage;
+  if (!(rate_v > 0)) throw std::invalid_argument("deform_to: rate must be > 0");
+  const double vs = sys_.solid_volume();
+  const double nu_start = sys_.volume_fraction();
+  const double total = std::log(nu_target / nu_start);
+  if (total == 0) return;
+  const double sign = total > 0 ? -1.0 : 1.0;  // compress (box shrinks) to raise nu
+  const double per_axis = sign * rate_v / 3.0;
+  // d ln V = 3 per_axis dt per step; remaining ln(V_target / V)
+  while (true) {
+    const double remaining = std::log(vs / nu_target / sys_.box.volume());  // ln(V_t / V)
+    const double step_lnv = 3.0 * per_axis * dt_;
+    if (std::abs(remaining) <= std::abs(step_lnv)) {
+      sys_.box.set_isotropic_strain_rate(remaining / (3.0 * dt_));
+      advance(stage, 1.0);
+      break;
+    }
+    sys_.box.set_isotropic_strain_rate(per_axis);
+    advance(stage, std::log(sys_.volume_fraction() / nu_start) / total);
+  }
+  sys_.box.set_isotropic_strain_rate(0.0);
+  // land exactly on the target despite rounding of the exponentials
+  const double s = std::cbrt(sys_.solid_volume() / nu_target / sys_.box.volume());
+  sys_.scale_box({s, s, s});
+  stepper_->reset();
+}
+
+RelaxResult Driver::relax_damped(const RelaxCriteria& c, const std::string& stage) {
+  sys_.stage = stage;
+  sys_.box.set_isotropic_strain_rate(0.0);
+  RelaxResult r;
+  r.method = "damped";
+  const double t0 = sys_.time;
+  const std::int64_t s0 = steps_;
+  const std::int64_t every = std::max<std::int64_t>(1, std::llround(c.check_every / dt_));
+  while (true) {
+    for (std::int64_t k = 0; k < every; ++k)
+      advance(stage, std::min(1.0, (sys_.time - t0) / c.max_time));
+    const double elapsed = sys_.time - t0;
+    if (elapsed < c.min_time) continue;
+    const double pe = sys_.stats().potential;
+    r.ke_ratio = pe > 0 ? sys_.kinetic_energy() / pe : INFINITY;
+    if (r.ke_ratio < c.ke_ratio) {
+      r.force_ratio = static_residual(sys_).max_force_ratio;
+      if (r.force_ratio < c.force_tol) { r.converged = true; break; }
+    }
+    if (elapsed >= c.max_time) {
+      r.force_ratio = static_residual(sys_).max_force_ratio;
+      break;
+    }
+  }
+  r.time = sys_.time - t0;
+  r.steps = steps_ - s0;
+  return r;
+}
+
+}  // namespace granmix
