@@ -24,6 +24,14 @@ void add_nn(Tensor3& t, const Vec3& n, double w) {
     for (int b = 0; b < 3; ++b) t[a][b] += w * n[a] * n[b];
 }
 double trace(const Tensor3& t) { return t[0][0] + t[1][1] + t[2][2]; }
+
+// NaN / inf -> JSON null in the object itself (not only when dumped)
+nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json num(const Tensor3& t) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& row : t) j.push_back({num(row[0]), num(row[1]), num(row[2])});
+  return j;
+}
 }  // namespace
 
 StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contacts, const AnalysisOptions& opt) {
@@ -197,62 +205,62 @@ nlohmann::json to_json_object(const StaticAnalysis& a, bool per_particle) {
   j["contacts4"] = a.contacts4;
   j["M"] = a.M;
   j["M4"] = a.M4;
-  j["C"] = a.C;
-  j["C_star"] = a.C_star;
-  j["C_star_A"] = a.C_star_A;
-  j["C_star_B"] = a.C_star_B;
-  j["beta"] = a.beta;
+  j["C"] = num(a.C);
+  j["C_star"] = num(a.C_star);
+  j["C_star_A"] = num(a.C_star_A);
+  j["C_star_B"] = num(a.C_star_B);
+  j["beta"] = num(a.beta);
   // radii and moments
-  j["r_A"] = a.r_A;
-  j["r_B"] = a.r_B;
-  j["size_ratio"] = a.size_ratio;
-  j["f_A"] = a.f_A;
-  j["f_B"] = a.f_B;
-  j["mean_r"] = a.mean_r;
-  j["mean_r2"] = a.mean_r2;
-  j["mean_r3"] = a.mean_r3;
-  j["mean_r_T"] = a.mean_r_T;
-  j["mean_r2_T"] = a.mean_r2_T;
-  j["mean_r3_T"] = a.mean_r3_T;
-  j["O1"] = a.O1;
-  j["O2"] = a.O2;
-  j["O1T"] = a.O1T;
-  j["O2T"] = a.O2T;
+  j["r_A"] = num(a.r_A);
+  j["r_B"] = num(a.r_B);
+  j["size_ratio"] = num(a.size_ratio);
+  j["f_A"] = num(a.f_A);
+  j["f_B"] = num(a.f_B);
+  j["mean_r"] = num(a.mean_r);
+  j["mean_r2"] = num(a.mean_r2);
+  j["mean_r3"] = num(a.mean_r3);
+  j["mean_r_T"] = num(a.mean_r_T);
+  j["mean_r2_T"] = num(a.mean_r2_T);
+  j["mean_r3_T"] = num(a.mean_r3_T);
+  j["O1"] = num(a.O1);
+  j["O2"] = num(a.O2);
+  j["O1T"] = num(a.O1T);
+  j["O2T"] = num(a.O2T);
   // volume fractions and fabric
-  j["volume"] = a.volume;
-  j["nu"] = a.nu;
-  j["nu_star"] = a.nu_star;
-  j["Fv"] = a.Fv;
-  j["FvT"] = a.FvT;
-  j["fabric"] = a.fabric;
-  j["fabric_T"] = a.fabric_T;
-  j["g3"] = a.g3;
-  j["Omega_A"] = a.Omega_A;
-  j["Omega_B"] = a.Omega_B;
-  j["cs_A"] = a.cs_A;
-  j["cs_B"] = a.cs_B;
-  j["chi"] = a.chi;
+  j["volume"] = num(a.volume);
+  j["nu"] = num(a.nu);
+  j["nu_star"] = num(a.nu_star);
+  j["Fv"] = num(a.Fv);
+  j["FvT"] = num(a.FvT);
+  j["fabric"] = num(a.fabric);
+  j["fabric_T"] = num(a.fabric_T);
+  j["g3"] = num(a.g3);
+  j["Omega_A"] = num(a.Omega_A);
+  j["Omega_B"] = num(a.Omega_B);
+  j["cs_A"] = num(a.cs_A);
+  j["cs_B"] = num(a.cs_B);
+  j["chi"] = num(a.chi);
   // stress
-  j["stiffness"] = a.stiffness;
-  j["sigma"] = a.sigma;
-  j["P"] = a.P;
-  j["P_AA"] = a.P_type[0];
-  j["P_AB"] = a.P_type[1];
-  j["P_BB"] = a.P_type[2];
-  j["P4"] = a.P4;
-  j["p_n"] = a.p_n;
-  j["p"] = a.p;
-  j["p4"] = a.p4;
-  j["mean_l"] = a.mean_l;
-  j["mean_delta"] = a.mean_delta;
-  j["mean_delta2"] = a.mean_delta2;
-  j["cov_l_delta"] = a.cov_l_delta;
-  j["term_mean"] = a.term_mean;
-  j["term_fluct"] = a.term_fluct;
-  j["mean_Delta"] = a.mean_Delta;
-  j["g_p"] = a.g_p;
-  j["b_p"] = a.b_p;
-  j["g_p_contacts"] = a.g_p_contacts;
+  j["stiffness"] = num(a.stiffness);
+  j["sigma"] = num(a.sigma);
+  j["P"] = num(a.P);
+  j["P_AA"] = num(a.P_type[0]);
+  j["P_AB"] = num(a.P_type[1]);
+  j["P_BB"] = num(a.P_type[2]);
+  j["P4"] = num(a.P4);
+  j["p_n"] = num(a.p_n);
+  j["p"] = num(a.p);
+  j["p4"] = num(a.p4);
+  j["mean_l"] = num(a.mean_l);
+  j["mean_delta"] = num(a.mean_delta);
+  j["mean_delta2"] = num(a.mean_delta2);
+  j["cov_l_delta"] = num(a.cov_l_delta);
+  j["term_mean"] = num(a.term_mean);
+  j["term_fluct"] = num(a.term_fluct);
+  j["mean_Delta"] = num(a.mean_Delta);
+  j["g_p"] = num(a.g_p);
+  j["b_p"] = num(a.b_p);
+  j["g_p_contacts"] = num(a.g_p_contacts);
   if (per_particle) {
     j["contacts_per_particle"] = a.contacts_per_particle;
     j["stable_contacts"] = a.stable_contacts;
