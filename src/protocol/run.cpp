@@ -50,6 +50,10 @@ std::string nu_tag(double nu) {
   return o.str();
 }
 
+/// p_n below which the unloading packing counts as unjammed (spec.md: nu_c is where the
+/// pressure vanishes on the unloading branch).
+constexpr double kJammingThreshold = 1e-5;
+
 /// Samples of the p-V curve (every pv_every_tc) during the protocol.
 class PVRecorder final : public Observer {
  public:
@@ -261,8 +265,14 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       write_snapshot((ck / ("unload_nu" + nu_tag(nu) + ".h5")).string(), s);
     }
     d.deform_to(P.nu_0, rate, "unload");
+    // a small or fine-rich packing can jam below nu_0: keep unloading until p_n vanishes
+    auto jam = jamming_point(pv.rows, kJammingThreshold);
+    for (double nu = P.nu_0 - 0.005; std::isnan(jam.first) && nu > 0.5; nu -= 0.005) {
+      d.deform_to(nu, rate, "unload");
+      jam = jamming_point(pv.rows, kJammingThreshold);
+    }
     lap("load_unload_s");
-    const auto [nu_c, nu_c_fit] = jamming_point(pv.rows, 1e-5);
+    const auto [nu_c, nu_c_fit] = jam;
     unloaded = {{"nu_c", nu_c}, {"nu_c_fit", nu_c_fit}, {"steps", d.steps()}, {"dt", d.dt()}};
     write_text_atomically((fs::path(outdir) / "pv.csv").string(), pv.csv());
     write_text_atomically(unloaded_path, unloaded.dump(1));

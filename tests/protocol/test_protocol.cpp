@@ -1,0 +1,122 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "granmix/detector.hpp"
+#include "granmix/mixture.hpp"
+#include "granmix/protocol.hpp"
+#include "granmix/run.hpp"
+
+using namespace granmix;
+namespace fs = std::filesystem;
+
+TEST(Mixture, RandomGasHasNoOverlapAndTheRightComposition) {
+  MixtureConfig m;
+  m.n_a = 200;
+  m.n_b = 1500;  // r_B/r_A = (0.05*200/1500)^(1/3) = 0.188
+  m.seed = 3;
+  const Snapshot s = make_random_gas(m, Material{}, 0.3, 1.0);
+  ASSERT_EQ(s.size(), 1700u);
+  int na = 0;
+  for (auto sp : s.species) na += sp == 0;
+  EXPECT_EQ(na, 200);
+  const double rb = 1.5e-3 * std::cbrt(0.05 * 200.0 / 1500.0);
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_DOUBLE_EQ(s.radius[i], s.species[i] == 0 ? 1.5e-3 : rb);
+  auto det = make_detector("brute");
+  EXPECT_TRUE(find_contacts(*det, s.box, s.position, s.radius).empty());
+  double vs = 0;
+  for (double r : s.radius) vs += 4.0 / 3.0 * M_PI * r * r * r;
+  EXPECT_NEAR(vs / s.box.volume(), 0.3, 1e-12);
+  EXPECT_NEAR(vs, solid_volume(m), 1e-18);
+  Vec3 p{};
+  double v2 = 0, pabs = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    p += Material{}.mass(s.radius[i]) * s.velocity[i];
+    pabs += Material{}.mass(s.radius[i]) * norm(s.velocity[i]);
+    v2 += norm2(s.velocity[i]);
+  }
+  EXPECT_LT(norm(p), 1e-13 * pabs);
+  EXPECT_NEAR(std::sqrt(v2 / s.size()), 1.0, 1e-12);
+  // reproducible for a seed, different for another
+  const Snapshot s2 = make_random_gas(m, Material{}, 0.3, 1.0);
+  EXPECT_EQ(s2.position[17].x, s.position[17].x);
+  m.seed = 4;
+  EXPECT_NE(make_random_gas(m, Material{}, 0.3, 1.0).position[17].x, s.position[17].x);
+}
+
+TEST(Mixture, InsertionFailureIsReported) {
+  MixtureConfig m;
+  m.n_a = 100;
+  m.n_b = 5;
+  EXPECT_THROW(make_random_gas(m, Material{}, 0.62, 1.0), std::runtime_error);
+}
+
+TEST(Driver, DeformLandsExactlyOnTheTargetAndTheStrainRateIsVolumetric) {
+  MixtureConfig m;
+  m.n_a = 100;
+  m.n_b = 5;
+  System sys(make_random_gas(m, Material{}, 0.3, 0.1));
+  const double tc = sys.material.contact_duration(1.5e-3, 1.5e-3);
+  Driver d(sys, sys.default_time_step(), 10 * tc);
+  const double rate = 1e-2 / tc;
+  const double t0 = sys.time;
+  d.deform_to(0.4, rate, "compress");
+  EXPECT_NEAR(sys.volume_fraction(), 0.4, 1e-12);
+  // ln(V0/V) = rate * t
+  EXPECT_NEAR((sys.time - t0) * rate, std::log(0.4 / 0.3), 2 * rate * d.dt());
+  d.deform_to(0.35, rate, "expand");
+  EXPECT_NEAR(sys.volume_fraction(), 0.35, 1e-12);
+}
+
+TEST(Driver, UnstableTimeStepStopsWithACauseAndASuggestion) {
+  MixtureConfig m;
+  m.n_a = 100;
+  m.n_b = 5;
+  System sys(make_random_gas(m, Material{}, 0.3, 0.1));
+  const double tc = sys.material.contact_duration(1.5e-3, 1.5e-3);
+  Driver d(sys, 2.0 * tc, 2.0 * tc);  // dt = 2 t_c: far beyond the stability limit
+  try {
+    d.deform_to(0.75, 1e-2 / tc, "compress");
+    FAIL() << "no instability detected";
+  } catch (const InstabilityError& e) {
+    EXPECT_NE(std::string(e.what()).find("dt"), std::string::npos);
+    EXPECT_LT(e.suggested_dt, 2.0 * tc);
+    EXPECT_EQ(e.last_good.size(), sys.particles.size());
+    for (auto& p : e.last_good.position) EXPECT_TRUE(std::isfinite(p.x));
+  }
+}
+
+TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
+  const fs::path dir = fs::temp_directory_path() / "granmix_test_run";
+  fs::remove_all(dir);
+  RunConfig c = parse_config(
+      "[mixture]\nn_a = 120\nn_b = 6\n[protocol]\nnu_states = [0.80]\nremove_fines_state = false\n"
+      "relax_max_tc = 3000\n");
+  const auto rows = run_protocol(c, dir.string(), RunOptions{false, ""});
+  ASSERT_EQ(rows.size(), 1u);
+  const auto& r = rows[0];
+  EXPECT_NEAR(r["nu"].get<double>(), 0.80, 1e-9);
+  EXPECT_GT(r["C_star"].get<double>(), 6.0);   // dense, well above isostatic
+  EXPECT_GT(r["K"].get<double>(), 0.0);
+  EXPECT_NEAR(r["K"].get<double>(), r["K_AA"].get<double>() + r["K_AB"].get<double>() + r["K_BB"].get<double>(), 1e-9);
+  EXPECT_GT(r["nu_c"].get<double>(), 0.60);
+  EXPECT_LT(r["nu_c"].get<double>(), 0.70);
+  for (const char* f : {"states.csv", "pv.csv", "run.json", "config.toml", "state_nu0.8000.h5", "state_nu0.8000.json"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  // a second run with the same config reads the finished state instead of recomputing it
+  const auto t0 = fs::last_write_time(dir / "state_nu0.8000.json");
+  const auto rows2 = run_protocol(c, dir.string(), RunOptions{false, ""});
+  EXPECT_EQ(fs::last_write_time(dir / "state_nu0.8000.json"), t0);
+  EXPECT_DOUBLE_EQ(rows2[0]["K"].get<double>(), r["K"].get<double>());
+  // a different configuration in the same directory is refused
+  RunConfig other = c;
+  other.mixture.seed = 2;
+  EXPECT_THROW(run_protocol(other, dir.string(), RunOptions{false, ""}), std::runtime_error);
+  // the table reads back
+  const auto back = read_rows_csv((dir / "states.csv").string());
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_NEAR(back[0]["K"].get<double>(), r["K"].get<double>(), 1e-9 * std::abs(r["K"].get<double>()));
+  fs::remove_all(dir);
+}
