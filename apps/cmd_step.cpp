@@ -52,6 +52,7 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
                                 {"dt", dt},
                                 {"detector", o->det},
                                 {"neighbor_rebuilds", sys.neighbor_list().rebuilds()},
+                                {"neighbor_pairs", sys.neighbor_list().pairs().size()},
                                 {"kinetic_energy", sys.kinetic_energy()},
                                 {"potential_energy", sys.stats().potential},
                                 {"pressure", sys.pressure()}}

@@ -43,8 +43,9 @@ void System::scale_mass(std::int32_t sp, double factor) {
 }
 
 void System::compute_forces() {
+  // re-sort storage at the first build and then every sort_every_rebuilds builds
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
-      nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)) {
+      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds))) {
     sort_spatially();
     nlist_->update(box, particles, true);
     last_sort_rebuild_ = nlist_->rebuilds();
