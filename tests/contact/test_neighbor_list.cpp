@@ -1,0 +1,205 @@
+// Verlet (skin) neighbour list: a superset of all contacts at every step, exact at each build,
+// rebuilt only when needed; and every detector after many steps of a deforming box.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "granmix/integrator.hpp"
+#include "granmix/neighbor_list.hpp"
+#include "granmix/system.hpp"
+#include "support/packing.hpp"
+
+using namespace granmix;
+using namespace granmix::testing;
+
+namespace {
+
+Particles particles_of(const Snapshot& s) {
+  Particles p;
+  p.resize(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    p.position[i] = s.position[i];
+    p.radius[i] = s.radius[i];
+    p.species[i] = s.species[i];
+    p.inv_mass[i] = 1.0;
+    p.id[i] = std::int64_t(i);
+  }
+  return p;
+}
+
+Snapshot mixture(int na, int nb, double q, double nu, std::uint64_t seed, Vec3 aspect = {1, 1, 1}) {
+  PackingSpec spec;
+  spec.n_a = na;
+  spec.n_b = nb;
+  spec.size_ratio = q;
+  spec.nu = nu;
+  spec.seed = seed;
+  spec.aspect = aspect;
+  return random_packing(spec);
+}
+
+TEST(NeighborList, ExactAtBuildAndValidUntilHalfSkin) {
+  for (const std::string det : {"cells", "hgrid", "hgrid-topdown", "brute"}) {
+    SCOPED_TRACE(det);
+    const Snapshot s = mixture(120, 900, 0.13, 0.64, 3);
+    Particles p = particles_of(s);
+    const double rmin = 0.13 * kRadiusA, skin = 0.4 * rmin;
+    NeighborList nl(make_detector(det), skin);
+    Box box = s.box;
+    ASSERT_TRUE(nl.update(box, p));
+    EXPECT_EQ(nl.rebuilds(), 1u);
+    EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
+    EXPECT_FALSE(nl.update(box, p)) << "no motion: no rebuild";
+
+    // random displacements just below skin / 2 (the rebuild threshold): no rebuild, and the list
+    // still holds every contact
+    const std::vector<Vec3> x0 = p.position;
+    std::mt19937_64 rng(9);
+    std::normal_distribution<double> g(0, 1);
+    for (auto& x : p.position) {
+      Vec3 d{g(rng), g(rng), g(rng)};
+      x = box.wrap(x + (0.49 * skin / norm(d)) * d);
+    }
+    EXPECT_FALSE(nl.update(box, p));
+    const PairSet have = normalized(nl.pairs());
+    EXPECT_TRUE(missing_from(have, reference_pairs(box, p.position, p.radius, 0.0)).empty());
+
+    // one particle beyond skin / 2: rebuild, exact again
+    p.position[7] = box.wrap(x0[7] + Vec3{0.51 * skin, 0, 0});
+    EXPECT_TRUE(nl.update(box, p));
+    EXPECT_EQ(nl.rebuilds(), 2u);
+    EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
+
+    // forced rebuild and invalidate
+    EXPECT_TRUE(nl.update(box, p, true));
+    nl.invalidate();
+    EXPECT_TRUE(nl.update(box, p));
+    EXPECT_EQ(nl.rebuilds(), 4u);
+  }
+}
+
+TEST(NeighborList, AffineCompressionTriggersRebuild) {
+  const Snapshot s = mixture(150, 0, 1.0, 0.5, 4);
+  Particles p = particles_of(s);
+  const double skin = 0.4 * kRadiusA;
+  NeighborList nl(make_detector("hgrid"), skin);
+  Box box = s.box;
+  nl.update(box, p);
+  const double max_cut = 2 * kRadiusA + skin;
+  // a tiny affine shrink (cut-off shortens by far less than the skin): still valid
+  double f = 1.0 - 0.1 * skin / max_cut;
+  box.set_lengths(box.lengths() * f);
+  for (auto& x : p.position) x = box.wrap(x * f);
+  EXPECT_FALSE(nl.update(box, p));
+  EXPECT_TRUE(missing_from(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, 0.0)).empty());
+  // a shrink that closes the whole skin: must rebuild
+  f = 1.0 - 1.2 * skin / max_cut;
+  box.set_lengths(box.lengths() * f);
+  for (auto& x : p.position) x = box.wrap(x * f);
+  EXPECT_TRUE(nl.update(box, p));
+  EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
+}
+
+TEST(NeighborList, ZeroSkinRebuildsEveryCall) {
+  const Snapshot s = mixture(80, 0, 1.0, 0.6, 5);
+  Particles p = particles_of(s);
+  NeighborList nl(make_detector("cells"), 0.0);
+  EXPECT_TRUE(nl.update(s.box, p));
+  EXPECT_TRUE(nl.update(s.box, p));
+  EXPECT_EQ(normalized(nl.pairs()), reference_pairs(s.box, p.position, p.radius, 0.0));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Many steps of a compressing box (System + VelocityVerlet): the System's own neighbour list
+// holds every contact at every checked step and equals the skin reference at each rebuild;
+// afterwards every detector matches brute force on the compressed, moved packing.
+struct DeformCase {
+  const char* name;
+  int na, nb;
+  double q;
+  Vec3 aspect;
+  Vec3 rate_dir;  // strain-rate direction (per axis), scaled to reach the target volume
+  std::string detector;
+  int steps;
+};
+
+void run_deformation(const DeformCase& c) {
+  SCOPED_TRACE(c.name);
+  PackingSpec spec;
+  spec.n_a = c.na;
+  spec.n_b = c.nb;
+  spec.size_ratio = c.q;
+  spec.nu = 0.3;
+  spec.aspect = c.aspect;
+  spec.seed = 31;
+  Snapshot s = random_gas(spec);
+  s.material = paper_material();
+  SystemOptions opt;
+  opt.detector = c.detector;
+  opt.sort_every_rebuilds = 3;  // exercise spatial re-sorting often
+  System sys(s, opt);
+  const double dt = sys.default_time_step();
+  // peculiar speeds that move a fine ~ skin/2 in ~10-30 steps: frequent rebuilds
+  const double rmin = c.q * kRadiusA;
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (auto& v : sys.particles.velocity) v = (0.003 * rmin / dt) * Vec3{u(rng), u(rng), u(rng)};
+  // volume shrinks by nu 0.3 -> 0.6 over the run: sum of rates * T = ln(0.5)
+  const double sum = c.rate_dir.x + c.rate_dir.y + c.rate_dir.z;
+  const double T = c.steps * dt;
+  sys.box.set_strain_rate(c.rate_dir * (std::log(0.5) / (sum * T)));
+  VelocityVerlet vv;
+  std::size_t last_rebuilds = 0;
+  int checked_builds = 0;
+  for (int k = 0; k < c.steps; ++k) {
+    vv.step(sys, dt);
+    auto& nl = sys.neighbor_list();
+    const auto& P = sys.particles;
+    if (nl.rebuilds() != last_rebuilds) {  // built at these very positions (after step 0's drift)
+      last_rebuilds = nl.rebuilds();
+      if (k > 0 && checked_builds++ % 4 == 0)
+        ASSERT_EQ(normalized(nl.pairs()), reference_pairs(sys.box, P.position, P.radius, nl.skin())) << "step " << k;
+      continue;
+    }
+    if (k % 5 == 0) {
+      const PairSet miss = missing_from(normalized(nl.pairs()), reference_pairs(sys.box, P.position, P.radius, 0.0));
+      ASSERT_TRUE(miss.empty()) << "step " << k << ": neighbour list lost contacts " << describe(miss);
+    }
+  }
+  EXPECT_NEAR(sys.volume_fraction(), 0.6, 1e-6);
+  EXPECT_GT(sys.neighbor_list().rebuilds(), 20u) << "the test should exercise many rebuilds";
+  EXPECT_GT(sys.stats().contacts, 0u);
+  // every detector on the final positions
+  const auto& P = sys.particles;
+  for (const std::string det : {"brute", "cells", "hgrid", "hgrid-topdown"}) {
+    auto d = make_detector(det);
+    for (double skin : {0.0, 0.4 * rmin}) {
+      std::vector<Pair> got;
+      d->find_pairs(sys.box, P.position, P.radius, skin, got);
+      EXPECT_EQ(normalized(got), reference_pairs(sys.box, P.position, P.radius, skin)) << det << " skin " << skin;
+    }
+  }
+  // the force loop's contact count equals the true number of contacts
+  std::size_t contacts = 0;
+  for (auto [i, j] : reference_pairs(sys.box, P.position, P.radius, 0.0)) {
+    const double d = norm(sys.box.minimum_image(P.position[i] - P.position[j]));
+    contacts += P.radius[i] + P.radius[j] - d > 0;
+  }
+  sys.compute_forces();
+  EXPECT_EQ(sys.stats().contacts, contacts);
+}
+
+TEST(NeighborList, SystemUnderIsotropicCompressionMono) {
+  run_deformation({"mono hgrid", 150, 0, 1.0, {1, 1, 1}, {1, 1, 1}, "hgrid", 3000});
+}
+TEST(NeighborList, SystemUnderIsotropicCompressionBidisperse013) {
+  run_deformation({"0.13 hgrid", 40, 400, 0.13, {1, 1, 1}, {1, 1, 1}, "hgrid", 3000});
+  run_deformation({"0.13 hgrid-topdown", 40, 400, 0.13, {1, 1, 1}, {1, 1, 1}, "hgrid-topdown", 1500});
+  run_deformation({"0.13 cells", 40, 400, 0.13, {1, 1, 1}, {1, 1, 1}, "cells", 1500});
+}
+TEST(NeighborList, SystemUnderAnisotropicDeformationOrthorhombic) {
+  // one axis compresses, one extends, one is fixed: a general diagonal strain rate
+  run_deformation({"aniso 0.5 hgrid", 60, 200, 0.5, {2.1, 1.4, 1}, {1.0, -0.25, 0.25}, "hgrid", 3000});
+}
+
+}  // namespace
