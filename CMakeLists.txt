@@ -75,6 +75,13 @@ endif()
 
 # ---- command line ----
 file(GLOB GRANMIX_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
+# commands that need an optional part are left out when that part is not built
+if(NOT TARGET granmix_pores)
+  list(FILTER GRANMIX_APP_SOURCES EXCLUDE REGEX "cmd_pores[^/]*\\.cpp$")
+endif()
+if(NOT TARGET granmix_sundials)
+  list(FILTER GRANMIX_APP_SOURCES EXCLUDE REGEX "cmd_(certify|equilibrium)[^/]*\\.cpp$")
+endif()
 add_executable(granmix ${GRANMIX_APP_SOURCES})
 target_include_directories(granmix PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/apps)
 target_link_libraries(granmix PRIVATE granmix_core CLI11::CLI11 tomlplusplus::tomlplusplus)

@@ -21,7 +21,8 @@ class Stepper {
 
 /// Velocity Verlet (kick-drift-kick). The box deforms with its strain rate during the drift:
 /// L_k and every x_k scale by exp(rate_k dt) (affine remap). Forces that depend on velocity
-/// (dashpot, background damping) see the half-step velocity, as in LAMMPS' fix nve.
+/// (dashpot, background damping) see the predicted end-of-step velocity
+/// v(t+dt/2) + (dt/2) a(t), which keeps the restitution second order in dt.
 class VelocityVerlet final : public Stepper {
  public:
   std::string name() const override { return "velocity-verlet"; }
@@ -30,6 +31,7 @@ class VelocityVerlet final : public Stepper {
 
  private:
   bool have_forces_ = false;
+  std::vector<Vec3> vhalf_;
 };
 
 std::unique_ptr<Stepper> make_stepper(const std::string& name);

@@ -44,8 +44,13 @@ class System {
   std::int64_t step = 0;
   std::string stage;
 
-  /// Recomputes every force (contact law + background damping) and the stats.
+  /// Recomputes every force (contact law + background damping) and the stats. Never
+  /// reorders storage (see maintain()).
   void compute_forces();
+  /// Re-sorts particle storage when a re-sort is due (after neighbour rebuilds); all arrays,
+  /// forces included, are permuted together. Steppers call this at the start of a step, when
+  /// no per-particle scratch data of theirs is live. Returns true if storage was reordered.
+  bool maintain();
   const ForceStats& stats() const { return stats_; }
   NeighborList& neighbor_list() { return *nlist_; }
   const SystemOptions& options() const { return opt_; }
@@ -69,6 +74,8 @@ class System {
   /// The state in input order, as a snapshot.
   Snapshot snapshot() const;
   /// Spatially re-sorts storage (by cell of a grid of edge ~ 2 r_min); ids keep input order.
+  /// Positions must not be moved discontinuously between neighbour rebuilds (pair images are
+  /// cached): code that teleports particles calls neighbor_list().invalidate().
   void sort_spatially();
 
  private:
@@ -76,6 +83,7 @@ class System {
   std::unique_ptr<NeighborList> nlist_;
   ForceStats stats_;
   std::size_t last_sort_rebuild_ = 0;
+  bool sort_due_ = false;
 };
 
 }  // namespace granmix

@@ -11,7 +11,7 @@ std::size_t NeighborList::memory_bytes() const {
   return pairs_.capacity() * sizeof(Pair) + x0_.capacity() * sizeof(Vec3) + det_->memory_bytes();
 }
 
-bool NeighborList::update(const Box& box, const Particles& p, bool force) {
+bool NeighborList::update(const Box& box, Particles& p, bool force) {
   const Vec3& L = box.lengths();
   if (built_ && !force && skin_ > 0) {
     // Affine part: a pair at distance <= max_cut_ moves closer by at most max_cut_ (1 - L/L0).
@@ -23,14 +23,23 @@ bool NeighborList::update(const Box& box, const Particles& p, bool force) {
       const double lim2 = 0.25 * budget * budget;
       bool ok = true;
       const std::size_t n = p.size();
+      // |d| < 1.5 L whether or not a caller wrapped positions since the build
       for (std::size_t i = 0; i < n; ++i) {
-        const Vec3 d = box.minimum_image(p.position[i] - cmul(x0_[i], s));
-        if (norm2(d) > lim2) { ok = false; break; }
+        if (norm2(box.minimum_image_wrapped(p.position[i] - cmul(x0_[i], s))) > lim2) { ok = false; break; }
       }
       if (ok) return false;
     }
   }
+  for (auto& x : p.position) x = box.wrap(x);
   det_->find_pairs(box, p.position, p.radius, skin_, pairs_);
+  images_.resize(pairs_.size());
+  const Vec3 invL = box.inverse_lengths();
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const Vec3 d = p.position[pairs_[k].i] - p.position[pairs_[k].j];
+    int code = 0, mult = 1;
+    for (int a = 0; a < 3; ++a, mult *= 3) code += mult * (1 - int(std::nearbyint(d[a] * invL[a])));
+    images_[k] = std::uint8_t(code);
+  }
   x0_ = p.position;
   L0_ = L;
   max_cut_ = 2.0 * (p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0) + skin_;

@@ -43,13 +43,9 @@ void System::scale_mass(std::int32_t sp, double factor) {
 }
 
 void System::compute_forces() {
-  // re-sort storage at the first build and then every sort_every_rebuilds builds
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
-      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds))) {
-    sort_spatially();
-    nlist_->update(box, particles, true);
-    last_sort_rebuild_ = nlist_->rebuilds();
-  }
+      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
+    sort_due_ = true;
   const LinearSpringDashpot law(material);
   const double gb = material.background_viscosity;
   const std::size_t n = particles.size();
@@ -62,9 +58,14 @@ void System::compute_forces() {
   const Vec3 rate = box.strain_rate();
   ForceStats st;
   double maxov = 0.0;
-  for (const Pair& pr : nlist_->pairs()) {
-    const std::uint32_t i = pr.i, j = pr.j;
-    const Vec3 d = box.minimum_image_wrapped(x[i] - x[j]);
+  Vec3 shift[27];
+  for (int c = 0; c < 27; ++c) shift[c] = NeighborList::image_shift(c, box.lengths());
+  const auto& pairs = nlist_->pairs();
+  const std::uint8_t* img = nlist_->images().data();
+  const std::size_t np = pairs.size();
+  for (std::size_t k = 0; k < np; ++k) {
+    const std::uint32_t i = pairs[k].i, j = pairs[k].j;
+    const Vec3 d = x[i] - x[j] + shift[img[k]];
     const double cut = r[i] + r[j];
     const double r2 = norm2(d);
     if (r2 >= cut * cut) continue;
@@ -118,7 +119,8 @@ double System::default_time_step(double fraction) const { return fraction * min_
 void System::scale_box(const Vec3& s) {
   const Vec3 L = box.lengths();
   box.set_lengths(cmul(L, s));
-  for (auto& p : particles.position) p = box.wrap(cmul(p, s));
+  // affine about the origin; no wrap here, so the neighbour list's pair images stay valid
+  for (auto& p : particles.position) p = cmul(p, s);
 }
 
 Snapshot System::snapshot() const {
@@ -131,7 +133,7 @@ Snapshot System::snapshot() const {
   s.species.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const auto i = std::size_t(particles.id[k]);
-    s.position[i] = particles.position[k];
+    s.position[i] = box.wrap(particles.position[k]);  // storage may sit just outside between rebuilds
     s.velocity[i] = particles.velocity[k];
     s.radius[i] = particles.radius[k];
     s.species[i] = particles.species[k];
@@ -141,6 +143,15 @@ Snapshot System::snapshot() const {
   s.step = step;
   s.stage = stage;
   return s;
+}
+
+bool System::maintain() {
+  if (!sort_due_) return false;
+  sort_due_ = false;
+  sort_spatially();
+  nlist_->invalidate();
+  last_sort_rebuild_ = nlist_->rebuilds() + 1;
+  return true;
 }
 
 void System::sort_spatially() {

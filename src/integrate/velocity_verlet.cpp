@@ -5,40 +5,44 @@
 
 namespace granmix {
 
+// Kick-drift-kick with a velocity predictor for the velocity-dependent forces: the dashpot
+// and the background damping are evaluated with v(t+dt) ~ v(t+dt/2) + (dt/2) a(t) instead of
+// the half-step velocity. Using v(t+dt/2), as plain velocity Verlet (and LAMMPS' fix nve)
+// does, makes the damping first order in dt; the predictor restores second order for the
+// restitution coefficient (tests/integrate/test_collision.cpp) at the cost of one scratch
+// array. Positions stay exactly those of velocity Verlet.
 void VelocityVerlet::step(System& sys, double dt) {
   Particles& p = sys.particles;
+  if (sys.maintain()) {
+    // storage was re-sorted (forces permuted with it); nothing of ours is live here
+  }
   if (!have_forces_) {
     sys.compute_forces();
     have_forces_ = true;
   }
   const std::size_t n = p.size();
+  vhalf_.resize(n);
   const Vec3 rate = sys.box.strain_rate();
   const bool deform = rate.x != 0 || rate.y != 0 || rate.z != 0;
   const Vec3 s = deform ? Vec3{std::exp(rate.x * dt), std::exp(rate.y * dt), std::exp(rate.z * dt)} : Vec3{1, 1, 1};
   if (deform) sys.box.set_lengths(cmul(sys.box.lengths(), s));
-  const Vec3 L = sys.box.lengths();
   Vec3* x = p.position.data();
   Vec3* v = p.velocity.data();
   const Vec3* f = p.force.data();
   const double* im = p.inv_mass.data();
+  Vec3* vh = vhalf_.data();
   const double h = 0.5 * dt;
   for (std::size_t i = 0; i < n; ++i) {
-    v[i] += (h * im[i]) * f[i];
-    Vec3 xi = x[i] + dt * v[i];
-    if (deform) xi = cmul(xi, s);
-    // positions move far less than a box edge per step: one conditional wrap suffices
-    for (int k = 0; k < 3; ++k) {
-      if (xi[k] >= L[k]) xi[k] -= L[k];
-      else if (xi[k] < 0) xi[k] += L[k];
-      if (!(xi[k] >= 0 && xi[k] < L[k])) xi = sys.box.wrap(xi);  // NaN or a jump: full wrap
-    }
+    const Vec3 kick = (h * im[i]) * f[i];
+    const Vec3 vhi = v[i] + kick;
+    Vec3 xi = x[i] + dt * vhi;
+    if (deform) xi = cmul(xi, s);  // affine remap (positions are wrapped at list rebuilds)
     x[i] = xi;
+    vh[i] = vhi;
+    v[i] = vhi + kick;  // predicted v(t+dt) for the dashpot and background damping
   }
-  sys.compute_forces();  // may re-sort storage: fetch the arrays again
-  v = p.velocity.data();
-  f = p.force.data();
-  im = p.inv_mass.data();
-  for (std::size_t i = 0; i < n; ++i) v[i] += (h * im[i]) * f[i];
+  sys.compute_forces();
+  for (std::size_t i = 0; i < n; ++i) v[i] = vh[i] + (h * im[i]) * f[i];
   sys.time += dt;
   ++sys.step;
 }
