@@ -29,6 +29,10 @@ void write_rows_csv(const std::string& path, const std::vector<nlohmann::json>& 
 /// Reads a CSV written by write_rows_csv back into rows (numbers where they parse).
 std::vector<nlohmann::json> read_rows_csv(const std::string& path);
 
+/// Adds the paper's predictions (Eqs. csAcsB1, g_3defnbi2, isofabriceq1, pstarmain, g_sdefnbi2,
+/// Bpredict; appendix C's D fit and measured p_0) to the rows of one mixture.
+void add_predictions(std::vector<nlohmann::json>& rows);
+
 /// Columns every states.csv starts with (contracts.md), in this order.
 const std::vector<std::string>& state_columns();
 

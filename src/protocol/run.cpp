@@ -332,6 +332,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     lap("state_" + tag + "_s");
   }
   progress.finish();
+  add_predictions(rows);
   write_rows_csv((fs::path(outdir) / "states.csv").string(), rows, state_columns());
   json info{{"version", GRANMIX_VERSION},
             {"config", cfg_text},
