@@ -1,0 +1,184 @@
+// LAMMPS data files (atom_style sphere): the peer's packed states W1 and W2, round trip, and
+// refusal of files granmix cannot represent.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "granmix/snapshot.hpp"
+
+using namespace granmix;
+
+namespace {
+
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path = std::filesystem::temp_directory_path() /
+           ("granmix_lmp_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::string file(const std::string& n) const { return (path / n).string(); }
+};
+
+/// gunzips a shared peer file into `dir`; "" if the shared folder is absent.
+std::string peer_data(const TempDir& d, const std::string& name) {
+  const std::string gz = std::string(GRANMIX_SHARED_DIR) + "/peers/lammps/" + name + ".gz";
+  if (!std::filesystem::exists(gz)) return "";
+  const std::string out = d.file(name);
+  if (std::system(("gzip -dc '" + gz + "' > '" + out + "'").c_str()) != 0) return "";
+  return out;
+}
+
+std::string error_of(const std::string& path) {
+  try {
+    read_lammps_data(path);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const double kEdge = 2.625705e-2;  // README: box edge of both packed states at nu = 0.82
+
+}  // namespace
+
+TEST(LammpsData, PackedW1) {
+  TempDir d;
+  const std::string p = peer_data(d, "packed_w1.data");
+  if (p.empty()) GTEST_SKIP() << "shared peer data not found";
+  const Snapshot s = read_lammps_data(p);
+  ASSERT_EQ(s.size(), 1050u);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.box.lengths()[k], kEdge, 1e-8);
+  double vs = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_EQ(s.radius[i], 1.5e-3);
+    EXPECT_EQ(s.species[i], 0);
+    vs += 4.0 / 3.0 * M_PI * std::pow(s.radius[i], 3);
+  }
+  EXPECT_NEAR(vs / s.box.volume(), 0.82, 1e-4);
+  EXPECT_EQ(s.material.density, 2000);
+  EXPECT_EQ(s.velocity.size(), 1050u) << "W1 has a Velocities section";
+  // the first atom of the file (id 1): 0.022328754353848894 0.012424277748421841 0.02563568733383065
+  EXPECT_DOUBLE_EQ(s.position[0].x, 0.022328754353848894);
+  EXPECT_DOUBLE_EQ(s.position[0].z, 0.02563568733383065);
+}
+
+TEST(LammpsData, PackedW2) {
+  TempDir d;
+  const std::string p = peer_data(d, "packed_w2.data");
+  if (p.empty()) GTEST_SKIP() << "shared peer data not found";
+  const Snapshot s = read_lammps_data(p);
+  ASSERT_EQ(s.size(), 23500u);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.box.lengths()[k], kEdge, 1e-8);
+  std::size_t na = 0, nb = 0;
+  std::set<double> rb;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.species[i] == 0) {
+      ++na;
+      EXPECT_EQ(s.radius[i], 1.5e-3);
+    } else {
+      ++nb;
+      rb.insert(s.radius[i]);
+    }
+  }
+  EXPECT_EQ(na, 1000u);
+  EXPECT_EQ(nb, 22500u);
+  ASSERT_EQ(rb.size(), 1u);
+  EXPECT_NEAR(*rb.begin(), 1.957434e-4, 1e-10);
+  EXPECT_NEAR(*rb.begin() / 1.5e-3, 0.1305, 1e-4);
+  double vs = 0;
+  for (double r : s.radius) vs += 4.0 / 3.0 * M_PI * r * r * r;
+  EXPECT_NEAR(vs / s.box.volume(), 0.82, 1e-4);
+  for (const auto& x : s.position)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(x[k], 0);
+      EXPECT_LT(x[k], kEdge + 1e-8);
+    }
+}
+
+TEST(LammpsData, RoundTripAndOffsetBox) {
+  TempDir d;
+  const std::string p = d.file("in.data");
+  std::ofstream(p) << "title line mentioning atoms\n\n3 atoms\n2 atom types\n\n"
+                      "-0.01 0.01 xlo xhi\n0 0.02 ylo yhi\n0.5 0.53 zlo zhi\n\n"
+                      "Atoms # sphere\n\n"
+                      "3 2 0.0004 2000 0.005 0.001 0.52 0 0 0\n"
+                      "1 1 0.003 2000 -0.009 0.019 0.501 1 0 0\n"
+                      "2 1 0.003 2000 0.0 0.01 0.515\n\n"
+                      "Velocities\n\n1 0.1 0.2 0.3 0 0 0\n3 -1 -2 -3 0 0 0\n2 5 6 7 0 0 0\n";
+  const Snapshot s = read_lammps_data(p);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_NEAR(s.box.lengths().x, 0.02, 1e-15);
+  EXPECT_NEAR(s.box.lengths().z, 0.03, 1e-15);
+  // ordered by atom id; positions relative to (xlo, ylo, zlo)
+  EXPECT_EQ(s.species[0], 0);
+  EXPECT_EQ(s.species[2], 1);
+  EXPECT_EQ(s.radius[2], 0.0002);
+  EXPECT_NEAR(s.position[0].x, 0.001, 1e-15);
+  EXPECT_NEAR(s.position[0].z, 0.001, 1e-12);
+  EXPECT_NEAR(s.position[2].x, 0.015, 1e-15);
+  EXPECT_EQ(s.velocity[0].y, 0.2);
+  EXPECT_EQ(s.velocity[2].x, -1);
+
+  const std::string q = d.file("out.data");
+  write_lammps_data(q, s);
+  const Snapshot t = read_lammps_data(q);
+  ASSERT_EQ(t.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(t.radius[i], s.radius[i]);
+    EXPECT_EQ(t.species[i], s.species[i]);
+    EXPECT_EQ(t.position[i].x, s.position[i].x) << "17 significant digits survive";
+    EXPECT_EQ(t.velocity[i].z, s.velocity[i].z);
+  }
+}
+
+TEST(LammpsData, RefusesWhatGranmixCannotRepresent) {
+  TempDir d;
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(d.file(name)) << text;
+    return d.file(name);
+  };
+  const std::string head = "t\n\n2 atoms\n1 atom types\n\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n";
+  const std::string atoms = "Atoms # sphere\n\n1 1 0.1 2000 0.1 0.1 0.1\n2 1 0.1 2000 0.5 0.5 0.5\n";
+  EXPECT_EQ(error_of(write("ok.data", head + atoms)), "");
+  EXPECT_NE(error_of(write("count.data", "t\n\n3 atoms\n1 atom types\n\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n" + atoms))
+                .find("atoms"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("nobox.data", "t\n\n2 atoms\n\n0 1 xlo xhi\n0 1 ylo yhi\n\n" + atoms)).find("zlo"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("tri.data", head + "0 0 0 xy xz yz\n\n" + atoms)).find("triclinic"), std::string::npos);
+  EXPECT_NE(error_of(write("style.data", head + "Atoms # atomic\n\n1 1 0.1 0.1 0.1\n2 1 0.5 0.5 0.5\n")), "");
+  EXPECT_NE(error_of(write("rho.data", head + "Atoms # sphere\n\n1 1 0.1 2000 0.1 0.1 0.1\n2 1 0.1 2500 0.5 0.5 0.5\n"))
+                .find("densit"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("zero_d.data", head + "Atoms # sphere\n\n1 1 0.0 2000 0.1 0.1 0.1\n2 1 0.1 2000 0.5 0.5 0.5\n"))
+                .find("radius"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("bonds.data", head + atoms + "\nBonds\n\n1 1 1 2\n")).find("Bonds"), std::string::npos);
+  EXPECT_NE(error_of(d.file("missing.data")), "");
+}
+
+TEST(LammpsData, CliImportMatchesTheReader) {
+  if (!std::filesystem::exists(GRANMIX_EXE)) GTEST_SKIP();
+  TempDir d;
+  const std::string p = peer_data(d, "packed_w1.data");
+  if (p.empty()) GTEST_SKIP();
+  const std::string out = d.file("w1.h5");
+  ASSERT_EQ(std::system((std::string(GRANMIX_EXE) + " import-lammps '" + p + "' --out '" + out + "' > /dev/null").c_str()), 0);
+  const Snapshot a = read_lammps_data(p), b = read_snapshot(out);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); i += 37) {
+    EXPECT_EQ(a.position[i].y, b.position[i].y);
+    EXPECT_EQ(a.radius[i], b.radius[i]);
+  }
+  EXPECT_EQ(b.box.lengths().x, a.box.lengths().x);
+}
