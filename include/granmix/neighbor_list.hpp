@@ -14,7 +14,8 @@ namespace granmix {
 /// skin = 0 rebuilds every step (plain detection).
 ///
 /// Positions are wrapped into the box only when the list is rebuilt; in between they may leave
-/// [0, L) by up to half the skin. Each pair stores the periodic image it was found in (code
+/// [0, L) by up to half the skin. A caller that wraps a position itself makes it jump by a box
+/// edge, which the displacement check sees: the list is then rebuilt, never used stale. Each pair stores the periodic image it was found in (code
 /// 0..26, see image_shift), so the force loop needs no minimum-image rounding.
 class NeighborList {
  public:

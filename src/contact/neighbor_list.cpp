@@ -23,9 +23,10 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
       const double lim2 = 0.25 * budget * budget;
       bool ok = true;
       const std::size_t n = p.size();
-      // |d| < 1.5 L whether or not a caller wrapped positions since the build
+      // Plain differences: the list caches each pair's periodic image, so a position that a
+      // caller wrapped since the build (a jump by L) must trigger a rebuild too.
       for (std::size_t i = 0; i < n; ++i) {
-        if (norm2(box.minimum_image_wrapped(p.position[i] - cmul(x0_[i], s))) > lim2) { ok = false; break; }
+        if (norm2(p.position[i] - cmul(x0_[i], s)) > lim2) { ok = false; break; }
       }
       if (ok) return false;
     }

@@ -56,13 +56,27 @@ TEST(NeighborList, ExactAtBuildAndValidUntilHalfSkin) {
     const std::vector<Vec3> x0 = p.position;
     std::mt19937_64 rng(9);
     std::normal_distribution<double> g(0, 1);
+    // (not wrapped: integrators move positions continuously; the list wraps at rebuilds)
     for (auto& x : p.position) {
       Vec3 d{g(rng), g(rng), g(rng)};
-      x = box.wrap(x + (0.49 * skin / norm(d)) * d);
+      x = x + (0.49 * skin / norm(d)) * d;
     }
     EXPECT_FALSE(nl.update(box, p));
     const PairSet have = normalized(nl.pairs());
     EXPECT_TRUE(missing_from(have, reference_pairs(box, p.position, p.radius, 0.0)).empty());
+    // a caller that wraps a position behind the list's back makes it jump by L: the cached
+    // pair images would be stale, so that must rebuild
+    {
+      NeighborList nl2(make_detector(det), skin);
+      Particles q = p;
+      ASSERT_TRUE(nl2.update(box, q));
+      std::size_t k = 0;
+      while (k < q.size() && q.position[k].x > 0.5 * box.lengths().x) ++k;
+      ASSERT_LT(k, q.size());
+      q.position[k].x += box.lengths().x;  // the same point, one image over
+      EXPECT_TRUE(nl2.update(box, q));
+      EXPECT_EQ(normalized(nl2.pairs()), reference_pairs(box, q.position, q.radius, skin));
+    }
 
     // one particle beyond skin / 2: rebuild, exact again
     p.position[7] = box.wrap(x0[7] + Vec3{0.51 * skin, 0, 0});
