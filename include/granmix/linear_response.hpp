@@ -1,0 +1,123 @@
+// Linear response of a static packing (docs/equilibrium.md): the frozen elastic contact network
+// of the non-rattlers, its net forces, its stiffness matrix H (analytic, with the geometric
+// pre-stress term) and the bulk modulus from affine strain minus non-affine relaxation,
+// split into AA, AB and BB parts (paper section "Bulk modulus", Eq. Bmeasure).
+// Eigen only; the KINSOL certificate (granmix/equilibrium.hpp) builds on the same network.
+#pragma once
+#include <Eigen/SparseCore>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "granmix/box.hpp"
+#include "granmix/snapshot.hpp"
+#include "granmix/vec3.hpp"
+
+namespace granmix {
+
+/// The contacts among the non-rattlers of a state, frozen: each contact is a linear spring of
+/// rest length r_a + r_b along the branch vector, which also pulls if the overlap turns
+/// negative (so the force balance is smooth within one Newton solve). Displacements u are
+/// measured from the reference positions x0; a bond's branch vector is d = d0 + u_a - u_b,
+/// so periodic images never need to be re-evaluated.
+struct ContactNetwork {
+  struct Bond {
+    std::uint32_t a, b;  ///< local particle indices, a < b
+    Vec3 d0;             ///< branch vector x_a - x_b (minimum image) in the reference state, m
+    double rest;         ///< r_a + r_b, m
+    int type;            ///< contact type 0 = AA, 1 = AB, 2 = BB
+  };
+  Box box;                              ///< the (fixed) periodic box
+  double stiffness = 0.0;               ///< k, kg/s^2
+  std::size_t n_input = 0;              ///< particles in the input state
+  std::vector<std::uint32_t> particle;  ///< local index -> input index (non-rattlers only)
+  std::vector<std::int32_t> local;      ///< input index -> local index; -1 for rattlers
+  std::vector<Vec3> x0;                 ///< reference positions of the non-rattlers, m
+  std::vector<Bond> bonds;              ///< contacts between two non-rattlers
+  std::size_t input_contacts = 0;       ///< all contacts of the input (rattlers included)
+  std::size_t rattler_contacts = 0;     ///< contacts that touch at least one rattler
+  double rattler_force_max = 0.0;       ///< N, largest elastic force k delta in those contacts
+
+  std::size_t size() const { return particle.size(); }
+  /// Mean overlap <delta> of the bonds in the reference state (m); 0 without bonds.
+  double mean_overlap() const;
+  /// Mean contact force <|f_c|> = k <delta> of the bonds in the reference state (N).
+  double mean_force() const { return stiffness * mean_overlap(); }
+};
+
+/// Builds the network: all contacts (overlap > 0, minimum image) by `detector`, iterative
+/// rattler removal (non_rattler_mask with `min_contacts`), then the bonds among the kept.
+ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> position,
+                                     std::span<const double> radius, std::span<const std::int32_t> species,
+                                     double stiffness, int min_contacts = 4,
+                                     const std::string& detector = "hgrid");
+ContactNetwork build_contact_network(const Snapshot& s, int min_contacts = 4, const std::string& detector = "hgrid");
+
+/// The same network after a uniform affine scaling x -> s x of the box and of every
+/// reference position and branch vector (a volumetric strain eps_v = 3 ln s).
+ContactNetwork scaled_network(const ContactNetwork& net, double s);
+
+/// Net elastic force F_a = sum_bonds (+-) k (rest - |d|) d/|d| on every non-rattler (N) at
+/// displacements u (m, one per local particle; empty = all zero). F has size().
+void network_forces(const ContactNetwork& net, std::span<const Vec3> u, std::span<Vec3> F);
+
+/// max_a |F_a| / <|f_c|>, with <|f_c|> the reference mean force (0 without bonds).
+double network_residual(const ContactNetwork& net, std::span<const Vec3> u);
+
+/// Stiffness matrix H = -dF/du = d^2 E / du du (symmetric, 3 rows per particle, particle a at
+/// rows 3a..3a+2). Per bond, with n = d/l, l = |d|, f = k (rest - l):
+///   K_c = k n n^T - (f / l) (I - n n^T),   H_aa += K_c, H_bb += K_c, H_ab = H_ba -= K_c.
+/// With pinned >= 0 that particle's three rows and columns are removed (the rigid translation
+/// is pinned): particle p > pinned then sits at rows 3(p-1)..3(p-1)+2.
+Eigen::SparseMatrix<double> stiffness_matrix(const ContactNetwork& net, std::span<const Vec3> u = {},
+                                             int pinned = -1);
+
+/// Pressure tr(sigma)/3 = (1/3V) sum_bonds f l carried by each contact type (Pa), at u.
+std::array<double, 3> network_pressure(const ContactNetwork& net, std::span<const Vec3> u = {});
+
+struct LinearResponseOptions {
+  /// Non-affine solve of H w = -Xi on the translation-pinned system: "ldlt" (Eigen
+  /// SimplicialLDLT, AMD ordering) or "cg" (conjugate gradient, Jacobi preconditioner).
+  std::string solver = "ldlt";
+  double cg_tolerance = 1e-12;  ///< relative residual of the CG solve
+  int min_contacts = 4;
+  std::string detector = "hgrid";
+  /// Length scale r_A of K = (2 r_A / k) K' (m); 0 = radius of species 0 (largest radius if
+  /// the state has no species 0).
+  double r_A = 0.0;
+};
+
+struct BulkModulus {
+  double K = 0.0;                     ///< (2 r_A / k) nu dP/dnu, with the non-affine relaxation
+  std::array<double, 3> K_part{};     ///< AA, AB, BB parts; they sum to K
+  double K_affine = 0.0;              ///< (2 r_A / k) x the affine part alone (upper bound)
+  double K_energy = 0.0;              ///< K from the energy route (1/9V)[... - Xi^T H^-1 Xi]; = K at equilibrium
+  double K_prime = 0.0;               ///< Pa, nu dP/dnu = -dP/d eps_v
+  double P = 0.0;                     ///< Pa, pressure of the bonds
+  std::array<double, 3> P_part{};     ///< Pa, AA, AB, BB
+  double r_A = 0.0;                   ///< m, the scale used
+  double volume = 0.0;                ///< m^3, box volume
+  std::size_t particles = 0;          ///< non-rattlers
+  std::size_t contacts = 0;           ///< bonds
+  double xi_norm = 0.0;               ///< |Xi| / (k <l>) per particle (rms): 0 for a Bravais lattice
+  double solve_residual = 0.0;        ///< |H w + Xi| / |Xi| of the non-affine solve
+  int cg_iterations = 0;              ///< for solver "cg"
+  bool ok = false;                    ///< the solve succeeded
+  std::string message;                ///< why not, when !ok
+  double seconds = 0.0;               ///< wall time of assembly + solve
+};
+
+/// Linear-response bulk modulus of a static network (positions x0, displacements zero):
+///   K' = (1/9V) sum_c [k l^2 + 2 f l + (k l - f) n . (w_a - w_b)],  H w = -Xi,
+///   Xi_a = sum_c (+-) k l n  (the mixed derivative d^2E / d eps du_a, eps = ln s).
+/// See docs/equilibrium.md for the derivation.
+BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const LinearResponseOptions& opt = {});
+/// Builds the network of a snapshot, then as above.
+BulkModulus linear_bulk_modulus(const Snapshot& s, const LinearResponseOptions& opt = {});
+
+/// r_A of a state: radius of the first species-0 particle, else the largest radius.
+double reference_radius_A(std::span<const double> radius, std::span<const std::int32_t> species);
+
+}  // namespace granmix
