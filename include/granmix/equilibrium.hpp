@@ -1,0 +1,175 @@
+// Static equilibrium you can trust (issue 4; docs/equilibrium.md):
+//  * a Newton solve of the force balance of the non-rattlers with SUNDIALS KINSOL and the
+//    analytic sparse Jacobian (KLU), used as an equilibrium certificate and as a polish;
+//  * a CVODE adapter behind the Stepper interface, for reference solutions of small problems.
+// SUNDIALS headers stay inside src/equilibrium/ (library granmix_sundials).
+#pragma once
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "granmix/integrator.hpp"
+#include "granmix/linear_response.hpp"
+#include "granmix/snapshot.hpp"
+#include "granmix/system.hpp"
+
+namespace granmix {
+
+// ---------------------------------------------------------------------------------------------
+// Newton solve of the frozen-contact force balance (KINSOL + KLU)
+
+struct NewtonOptions {
+  /// KINSOL stops when max_i |F_i| / <|f_c|> <= ftol (KINSetFuncNormTol, on components:
+  /// ftol / sqrt(3) is passed so that the per-particle vector norm satisfies it).
+  double ftol = 1e-11;
+  /// KINSetScaledStepTol, in units of the mean overlap <delta>.
+  double step_tol = 1e-14;
+  /// Largest Newton step, as the rms displacement per coordinate in units of <delta>. KINSOL
+  /// bounds the scaled L2 norm of a step and raises any bound below 1 to 1, so this enters as
+  /// the unknowns' scale D_u = 1 / (max_step sqrt(n)) with KINSetMaxNewtonStep(1).
+  double max_step = 1.0;
+  long max_iterations = 50;   ///< KINSetNumMaxIters
+  bool line_search = true;    ///< KIN_LINESEARCH (else KIN_NONE, plain Newton)
+  /// Linear solver of the Newton steps: "klu" (sparse direct, analytic sparse Jacobian),
+  /// "pcg" (matrix-free preconditioned conjugate gradient with analytic J v and a 3x3
+  /// block-Jacobi preconditioner; inexact Newton) or "auto" (klu up to auto_klu_max_unknowns
+  /// unknowns, pcg above: the direct factorisation of a 3D periodic packing fills in).
+  std::string linear_solver = "auto";
+  long auto_klu_max_unknowns = 3000;
+  int pcg_max_iterations = 5000;  ///< per linear solve
+  /// Fill-reducing ordering of KLU: "amd" (symmetric, the right one for a stiffness matrix)
+  /// or "colamd" (KLU's default).
+  std::string klu_ordering = "amd";
+};
+
+struct NewtonResult {
+  bool converged = false;          ///< KINSOL succeeded and residual_after <= ftol
+  int flag = 0;                    ///< KINSOL return flag (KIN_SUCCESS = 0, ...)
+  std::string flag_name;           ///< e.g. "KIN_SUCCESS"
+  std::string message;             ///< KINSOL's error message, if any
+  long iterations = 0;             ///< nonlinear iterations
+  long function_evals = 0;
+  long jacobian_evals = 0;         ///< Jacobian assemblies (klu) or preconditioner setups (pcg)
+  long linear_iterations = 0;      ///< PCG iterations in all (pcg only)
+  std::string linear_solver;       ///< "klu" or "pcg", as used
+  double residual_before = 0.0;    ///< max |F_i| / <|f_c|> at u = 0
+  double residual_after = 0.0;     ///< the same at the solution
+  double correction = 0.0;         ///< max_i |u_i - <u>| / <delta>, rigid translation removed
+  std::size_t bonds_opened = 0;    ///< bonds whose overlap is negative at the solution
+  std::vector<Vec3> u;             ///< displacements (m) per local particle, mean translation removed
+  double seconds = 0.0;
+};
+
+/// Solves F(u) = 0 for the network's non-rattlers, starting at u = 0, with local particle 0
+/// pinned (the three rigid translations). Unknowns are u / <delta>, equations -F / <|f_c|>
+/// (the energy gradient), Jacobian H / k (granmix/linear_response.hpp), either assembled in
+/// CSC form for KLU or applied matrix-free for PCG, refreshed every iteration
+/// (KINSetMaxSetupCalls(1)). The contact set stays fixed during the solve.
+NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions& opt = {});
+
+// ---------------------------------------------------------------------------------------------
+// Equilibrium certificate
+
+struct CertificateOptions {
+  double residual_tol = 1e-6;    ///< pass needs max |F_i| / <|f_c|> of the input below this
+  double correction_tol = 1e-3;  ///< pass needs the Newton correction max |u| / <delta> below this
+  /// pass needs E_kin / E_pot below this when the state has velocities (< 0 disables)
+  double kinetic_tol = 1e-6;
+  int min_contacts = 4;          ///< rattler criterion (frictionless: 4)
+  std::string detector = "hgrid";
+  bool keep_positions = false;   ///< fill Certificate::positions with the Newton-polished state
+  NewtonOptions newton;
+};
+
+struct Certificate {
+  bool passes = false;             ///< converged and every tolerance met
+  bool converged = false;          ///< the KINSOL solve converged
+  int kinsol_flag = 0;
+  std::string kinsol_flag_name;
+  long iterations = 0;             ///< Newton iterations
+  double residual_before = 0.0;    ///< max |F_i| / <|f_c|> of the input (non-rattlers, elastic forces)
+  double residual_after = 0.0;     ///< the same after the Newton solve
+  double correction = 0.0;         ///< max |u| / <delta> (rigid translation removed)
+  double mean_overlap = 0.0;       ///< m, <delta> over the non-rattler contacts
+  double mean_force = 0.0;         ///< N, <|f_c|> = k <delta>
+  double kinetic_ratio = 0.0;      ///< E_kin / E_pot of the input (0 without velocities)
+  double rattler_force = 0.0;      ///< largest k delta in a contact with a rattler / <|f_c|>
+  std::size_t particles = 0;
+  std::size_t non_rattlers = 0;
+  std::size_t contacts = 0;        ///< contacts among non-rattlers (each once)
+  std::size_t contacts_opened = 0; ///< contacts of the input that no longer overlap after the polish
+  std::size_t contacts_closed = 0; ///< new overlaps after the polish
+  double seconds = 0.0;            ///< wall time of the whole certificate
+  std::string reason;              ///< empty when it passes, else which check failed
+  /// Newton-polished positions, input (snapshot) order, wrapped; rattlers unchanged.
+  /// Filled when keep_positions (and the solve converged).
+  std::vector<Vec3> positions;
+
+  /// Scalars for Snapshot::attributes / states.csv, keys prefixed with `prefix`.
+  std::map<std::string, double> attributes(const std::string& prefix = "eq_") const;
+};
+
+/// Certifies a state (positions, radii, species, box, stiffness; velocities for E_kin).
+Certificate certify_equilibrium(const Snapshot& s, const CertificateOptions& opt = {});
+/// The same for a System (its snapshot; E_kin from System::kinetic_energy, i.e. with the
+/// System's possibly scaled masses). Positions are returned in input (id) order.
+Certificate certify_equilibrium(const System& sys, const CertificateOptions& opt = {});
+
+/// Writes positions given in input (id) order into the System (wrapped), zeroes the
+/// velocities, invalidates the neighbour list and recomputes the forces.
+void apply_positions(System& sys, std::span<const Vec3> positions_input_order);
+
+// ---------------------------------------------------------------------------------------------
+// CVODE stepper
+
+struct CvodeOptions {
+  /// "adams" (Adams-Moulton + fixed-point iteration: the default for this non-stiff problem)
+  /// or "bdf" (BDF + Newton with matrix-free SPGMR and difference-quotient J v).
+  std::string method = "adams";
+  double rtol = 1e-10;
+  /// Absolute tolerance of the position unknowns (m), which are displacements from the state
+  /// at (re)initialisation; 0 = 1e-3 * rtol * r_min.
+  double atol_position = 0.0;
+  /// Absolute tolerance of the velocities (m/s); 0 = atol_position / t_c,min.
+  double atol_velocity = 0.0;
+  long max_internal_steps = 100'000'000;  ///< CVodeSetMaxNumSteps per step() call
+  /// Locate every contact start and end (CVODE root finding on |d_ij| - r_i - r_j of the
+  /// neighbour-list pairs) and restart the integrator there: the contact force has a jump
+  /// (dashpot) or a kink (spring) at these instants, which a multistep method must not straddle.
+  bool contact_events = true;
+};
+
+/// y = (x - x_ref, v) of all particles in input (id) order; the rate function writes the
+/// positions (wrapped) and velocities into the System, calls System::compute_forces() and reads
+/// the forces back by id (so spatial re-sorting inside compute_forces is harmless):
+///   dx/dt = v + eps_dot . x (affine field of a deforming box),  dv/dt = F / m,
+/// with L(t) = L(t0) exp(eps_dot (t - t0)), the same model as VelocityVerlet. The integrator
+/// keeps its history between step() calls and re-initialises itself after reset(), when the
+/// System's positions, velocities or time were changed from outside, or when N changes.
+/// With contact_events, every contact start and end among the pairs of the neighbour list at
+/// the start of a step() is located by root finding and the integrator restarts there.
+class CvodeStepper final : public Stepper {
+ public:
+  explicit CvodeStepper(CvodeOptions opt = {});
+  ~CvodeStepper() override;
+  CvodeStepper(const CvodeStepper&) = delete;
+  CvodeStepper& operator=(const CvodeStepper&) = delete;
+  std::string name() const override;
+  void step(System& sys, double dt) override;
+  void reset() override;
+  long internal_steps() const;   ///< CVODE steps since construction
+  long rhs_evaluations() const;  ///< force evaluations since construction
+  long contact_events() const;   ///< contact starts/ends located (restarts) since construction
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// "cvode" / "cvode-adams" or "cvode-bdf".
+std::unique_ptr<Stepper> make_sundials_stepper(const std::string& name, CvodeOptions opt = {});
+
+}  // namespace granmix
