@@ -1,0 +1,101 @@
+// Test fixtures of the equilibrium suite: lattices with known moduli and small random jammed
+// packings made with the engine (random overlapping positions, then FIRE + Newton polish).
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+#include "granmix/equilibrium.hpp"
+#include "granmix/fire.hpp"
+#include "granmix/snapshot.hpp"
+#include "granmix/system.hpp"
+
+namespace granmix::eqtest {
+
+inline constexpr double kR = 1.5e-3;  // r_A, m
+
+inline Material elastic_material(double gamma = 1.0, double gamma_b = 0.1) {
+  Material m;  // paper values: rho 2000, k 5e8
+  m.viscosity = gamma;
+  m.background_viscosity = gamma_b;
+  return m;
+}
+
+/// Simple cubic lattice, m^3 particles of radius r, nearest-neighbour distance a = 2r - delta.
+inline Snapshot sc_lattice(int m, double r, double delta) {
+  Snapshot s;
+  const double a = 2 * r - delta;
+  s.box = Box({m * a, m * a, m * a});
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k) {
+        s.position.push_back({(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a});
+        s.radius.push_back(r);
+        s.species.push_back(0);
+      }
+  return s;
+}
+
+/// fcc lattice, 4 m^3 particles of radius r, nearest-neighbour distance a = 2r - delta
+/// (cubic cell c = a sqrt 2). Sublattice 0 (the cube corners) gets species `corner_species`.
+inline Snapshot fcc_lattice(int m, double r, double delta, int corner_species = 0) {
+  Snapshot s;
+  const double a = 2 * r - delta, c = a * std::numbers::sqrt2;
+  s.box = Box({m * c, m * c, m * c});
+  const double basis[4][3] = {{0, 0, 0}, {0, 0.5, 0.5}, {0.5, 0, 0.5}, {0.5, 0.5, 0}};
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k)
+        for (int b = 0; b < 4; ++b) {
+          s.position.push_back({(i + basis[b][0] + 0.25) * c, (j + basis[b][1] + 0.25) * c, (k + basis[b][2] + 0.25) * c});
+          s.radius.push_back(r);
+          s.species.push_back(b == 0 ? corner_species : 0);
+        }
+  return s;
+}
+
+/// Random (overlapping) positions of n_a spheres r_A and n_b spheres size_ratio r_A at
+/// volume fraction nu.
+inline Snapshot random_overlapping(int n_a, int n_b, double size_ratio, double nu, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  Snapshot s;
+  double vs = 0.0;
+  for (int i = 0; i < n_a + n_b; ++i) {
+    const bool b = (i % 2 == 1 && i / 2 < n_b) || i >= 2 * n_a;  // interleave species
+    const double r = b ? size_ratio * kR : kR;
+    s.radius.push_back(r);
+    s.species.push_back(b ? 1 : 0);
+    vs += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  }
+  const double L = std::cbrt(vs / nu);
+  s.box = Box({L, L, L});
+  for (std::size_t i = 0; i < s.radius.size(); ++i) s.position.push_back({u01(rng) * L, u01(rng) * L, u01(rng) * L});
+  s.material = elastic_material();
+  return s;
+}
+
+/// A static jammed packing: random overlapping state, FIRE to `fire_tol`, then (optionally)
+/// the Newton polish of the certificate.
+inline Snapshot jammed_packing(int n_a, int n_b, double size_ratio, double nu, std::uint64_t seed,
+                               double fire_tol = 1e-8, bool polish = true) {
+  System sys(random_overlapping(n_a, n_b, size_ratio, nu, seed));
+  FireOptions fo;
+  fo.residual_tol = fire_tol;
+  const FireResult fr = fire_relax(sys, fo);
+  if (!fr.converged) throw std::runtime_error("jammed_packing: FIRE did not converge");
+  Snapshot s = sys.snapshot();
+  if (polish) {
+    CertificateOptions co;
+    co.keep_positions = true;
+    co.residual_tol = 1.0;
+    const Certificate c = certify_equilibrium(s, co);
+    if (!c.converged) throw std::runtime_error("jammed_packing: Newton polish failed: " + c.reason);
+    s.position = c.positions;
+  }
+  return s;
+}
+
+}  // namespace granmix::eqtest

@@ -1,0 +1,189 @@
+// Stiffness matrix against finite differences; linear-response bulk modulus against lattices
+// with analytic K, against a frozen-contact Newton finite difference, and against the paper's
+// perturbation measurement (compress, FIRE-relax, measure dP).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+
+#include "eq_helpers.hpp"
+#include "granmix/equilibrium.hpp"
+#include "granmix/fire.hpp"
+#include "granmix/linear_response.hpp"
+
+using namespace granmix;
+using namespace granmix::eqtest;
+
+namespace {
+
+/// Analytic K of a Bravais lattice with z contacts per particle, volume per particle v,
+/// contact length a and overlap delta (no non-affine relaxation, see docs/equilibrium.md):
+/// K' = (z/2) (k a^2 + 2 k delta a) / (9 v), K = (2 r / k) K'.
+double lattice_K(double z, double v, double a, double delta, double r) {
+  return 2 * r * (z / 2) * (a * a + 2 * delta * a) / (9 * v);
+}
+
+}  // namespace
+
+TEST(ContactNetwork, StiffnessMatrixMatchesFiniteDifferences) {
+  // an unrelaxed random bidisperse state (large overlaps, no equilibrium needed) with a random
+  // displacement, so that every term of the Jacobian, including the geometric one, is exercised
+  const Snapshot s = random_overlapping(60, 60, 0.6, 0.72, 3);
+  const ContactNetwork net = build_contact_network(s);
+  ASSERT_GE(net.size(), 40u);
+  const double dbar = net.mean_overlap();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<Vec3> u(net.size());
+  for (auto& v : u) v = {0.3 * dbar * U(rng), 0.3 * dbar * U(rng), 0.3 * dbar * U(rng)};
+  const Eigen::SparseMatrix<double> H = stiffness_matrix(net, u);
+  const Eigen::MatrixXd Hd = Eigen::MatrixXd(H);
+  const std::size_t n = net.size();
+  const double h = 1e-4 * dbar;
+  std::vector<Vec3> Fp(n), Fm(n);
+  double maxerr = 0.0, maxH = Hd.cwiseAbs().maxCoeff();
+  for (std::size_t p = 0; p < n; ++p)
+    for (int c = 0; c < 3; ++c) {
+      std::vector<Vec3> up = u, um = u;
+      up[p][c] += h;
+      um[p][c] -= h;
+      network_forces(net, up, Fp);
+      network_forces(net, um, Fm);
+      for (std::size_t q = 0; q < n; ++q)
+        for (int d = 0; d < 3; ++d) {
+          const double fd = -(Fp[q][d] - Fm[q][d]) / (2 * h);  // H = -dF/du
+          maxerr = std::max(maxerr, std::abs(fd - Hd(3 * q + d, 3 * p + c)));
+        }
+    }
+  EXPECT_LT(maxerr / maxH, 1e-6) << "max |H_fd - H| / max |H|";
+  // symmetric, and every row sums to zero (rigid translation)
+  EXPECT_LT((Hd - Hd.transpose()).cwiseAbs().maxCoeff() / maxH, 1e-14);
+  Eigen::VectorXd tx = Eigen::VectorXd::Zero(3 * n);
+  for (std::size_t p = 0; p < n; ++p) tx[3 * p] = 1.0;
+  EXPECT_LT((Hd * tx).cwiseAbs().maxCoeff() / maxH, 1e-12);
+  // the pinned matrix is the full one without particle 0's rows and columns
+  const Eigen::MatrixXd Hr = Eigen::MatrixXd(stiffness_matrix(net, u, 0));
+  EXPECT_EQ(Hr.rows(), Eigen::Index(3 * (n - 1)));
+  EXPECT_DOUBLE_EQ(Hr(0, 0), Hd(3, 3));
+  EXPECT_DOUBLE_EQ(Hr(4, 7), Hd(7, 10));
+}
+
+TEST(ContactNetwork, GeometricTermHasTheRightSign) {
+  // two particles along x, overlap delta: transverse stiffness -f/l, longitudinal k
+  Snapshot s;
+  const double d = 0.02 * kR, l = 2 * kR - d;
+  s.box = Box({20 * kR, 20 * kR, 20 * kR});
+  s.position = {{5 * kR + l, 5 * kR, 5 * kR}, {5 * kR, 5 * kR, 5 * kR}};
+  s.radius = {kR, kR};
+  s.species = {0, 0};
+  const ContactNetwork net = build_contact_network(s, 1);
+  ASSERT_EQ(net.bonds.size(), 1u);
+  const Eigen::MatrixXd H = Eigen::MatrixXd(stiffness_matrix(net));
+  const double k = s.material.stiffness, f = k * d;
+  EXPECT_NEAR(H(0, 0), k, 1e-9 * k);
+  EXPECT_NEAR(H(1, 1), -f / l, 1e-9 * k);
+  EXPECT_NEAR(H(2, 2), -f / l, 1e-9 * k);
+  EXPECT_NEAR(H(0, 3), -k, 1e-9 * k);
+}
+
+TEST(LinearResponse, SimpleCubicAnalytic) {
+  const double delta = 0.01 * kR;
+  const Snapshot s = sc_lattice(4, kR, delta);
+  const BulkModulus K = linear_bulk_modulus(s);
+  ASSERT_TRUE(K.ok) << K.message;
+  const double a = 2 * kR - delta;
+  const double expect = lattice_K(6, a * a * a, a, delta, kR);  // = 2r (a + 2 delta) / (3 a^2)
+  EXPECT_NEAR(expect, 2 * kR * (a + 2 * delta) / (3 * a * a), 1e-15);
+  EXPECT_NEAR(K.K / expect - 1, 0, 1e-12);
+  EXPECT_NEAR(K.K_affine / expect - 1, 0, 1e-12);
+  EXPECT_LT(K.xi_norm, 1e-12);
+  EXPECT_EQ(K.contacts, 3u * 64u);
+  EXPECT_NEAR(K.P / (s.material.stiffness * delta / (a * a)) - 1, 0, 1e-12);  // P = k delta / a^2
+  EXPECT_NEAR(K.K_part[0], K.K, 1e-15);
+  EXPECT_EQ(K.K_part[1], 0.0);
+  std::printf("sc lattice: K = %.12f (analytic %.12f), K(delta->0) = 1/3\n", K.K, expect);
+}
+
+TEST(LinearResponse, FccAnalyticAndSplit) {
+  const double delta = 0.02 * kR;
+  // corner sublattice labelled B: half of the contacts are AB, half AA, none BB
+  const Snapshot s = fcc_lattice(3, kR, delta, 1);
+  const BulkModulus K = linear_bulk_modulus(s);
+  ASSERT_TRUE(K.ok) << K.message;
+  const double a = 2 * kR - delta;
+  const double expect = lattice_K(12, a * a * a / std::numbers::sqrt2, a, delta, kR);
+  EXPECT_NEAR(K.K / expect - 1, 0, 1e-12);
+  EXPECT_NEAR(K.K_part[0] / (0.5 * expect) - 1, 0, 1e-12);
+  EXPECT_NEAR(K.K_part[1] / (0.5 * expect) - 1, 0, 1e-12);
+  EXPECT_EQ(K.K_part[2], 0.0);
+  // same with the iterative solver
+  LinearResponseOptions o;
+  o.solver = "cg";
+  const BulkModulus Kc = linear_bulk_modulus(s, o);
+  EXPECT_NEAR(Kc.K / expect - 1, 0, 1e-12);
+  std::printf("fcc lattice: K = %.12f (analytic %.12f; 2 sqrt2/3 = %.6f at delta -> 0)\n", K.K, expect,
+              2 * std::numbers::sqrt2 / 3);
+}
+
+TEST(LinearResponse, JammedPackingMatchesFrozenContactNewton) {
+  // Exact check of the non-affine part: strain the frozen network by +-eps and re-solve the
+  // force balance with KINSOL; the central difference of the partial pressures is K.
+  const Snapshot s = jammed_packing(100, 100, 0.7, 0.70, 11);
+  const ContactNetwork net = build_contact_network(s);
+  const double rA = reference_radius_A(s.radius, s.species);
+  const BulkModulus K = linear_bulk_modulus(net, rA);
+  ASSERT_TRUE(K.ok) << K.message;
+  EXPECT_GT(K.xi_norm, 1e-4);                  // disordered: real non-affine relaxation
+  EXPECT_LT(K.K, 0.9 * K.K_affine);            // ... which softens the packing
+  EXPECT_NEAR(K.K_energy / K.K - 1, 0, 1e-8);  // energy and pressure routes agree at equilibrium
+  const double eps = 1e-6;  // linear strain; eps_v = 3 eps
+  std::array<double, 3> Pp{}, Pm{};
+  for (int sgn : {+1, -1}) {
+    const ContactNetwork sn = scaled_network(net, std::exp(sgn * eps));
+    NewtonOptions no;
+    no.ftol = 1e-12;
+    const NewtonResult nr = solve_force_balance(sn, no);
+    ASSERT_TRUE(nr.converged) << nr.flag_name << " " << nr.message;
+    std::vector<Vec3> u(nr.u);
+    (sgn > 0 ? Pp : Pm) = network_pressure(sn, u);
+  }
+  const double scale = 2 * rA / s.material.stiffness;
+  double Kfd = 0.0;
+  for (int t = 0; t < 3; ++t) {
+    const double Kt = -scale * (Pp[t] - Pm[t]) / (6 * eps);  // -dP/d eps_v
+    Kfd += Kt;
+    EXPECT_NEAR(K.K_part[t], Kt, 1e-6 * K.K) << "type " << t;
+  }
+  EXPECT_NEAR(K.K / Kfd - 1, 0, 1e-6);
+  std::printf("jammed N=%zu (non-rattlers), nu=0.70: K = %.8f (AA %.6f AB %.6f BB %.6f), frozen-contact FD %.8f, "
+              "affine %.6f, solve %.2e s\n",
+              K.particles, K.K, K.K_part[0], K.K_part[1], K.K_part[2], Kfd, K.K_affine, K.seconds);
+}
+
+TEST(LinearResponse, JammedPackingMatchesPaperPerturbation) {
+  // The paper's measurement: compress by d nu ~ 1.5e-4, FIRE-relax, K = (2 r_A/k) nu dP/dnu
+  // (here as a central difference, +- d nu). Contacts may change, so agreement is approximate.
+  const Snapshot s = jammed_packing(100, 100, 0.7, 0.70, 11);
+  const double rA = reference_radius_A(s.radius, s.species);
+  const BulkModulus K = linear_bulk_modulus(s);
+  ASSERT_TRUE(K.ok);
+  const double nu0 = 0.70, dnu = 1.5e-4;
+  double P[2];
+  for (int side = 0; side < 2; ++side) {
+    System sys(s);
+    const double nu = nu0 + (side == 0 ? dnu : -dnu);
+    const double f = std::cbrt(nu0 / nu);  // linear scale factor of the box
+    sys.scale_box({f, f, f});
+    FireOptions fo;
+    fo.residual_tol = 1e-10;
+    const FireResult fr = fire_relax(sys, fo);
+    ASSERT_TRUE(fr.converged);
+    P[side] = sys.pressure();
+  }
+  const double Kfd = (2 * rA / s.material.stiffness) * nu0 * (P[0] - P[1]) / (2 * dnu);
+  std::printf("paper perturbation (d nu = %.1e, FIRE 1e-10): K = %.6f, linear response %.6f (rel. diff %.2e)\n", dnu,
+              Kfd, K.K, Kfd / K.K - 1);
+  EXPECT_NEAR(Kfd / K.K - 1, 0, 0.02);
+}
