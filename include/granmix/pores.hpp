@@ -72,7 +72,7 @@ struct PoreBody {
   double void_volume = 0;   ///< m^3, tetrahedra minus the sphere sectors inside them
   double cell_volume = 0;   ///< m^3, total volume of its tetrahedra
   std::uint32_t cells = 0;  ///< number of tetrahedra
-  bool open = false;        ///< false when no tetrahedron of it has a tangent sphere
+  bool open = false;        ///< radius > 0
 };
 
 /// A throat (constriction) between two pore bodies: one facet, or several facets between the
@@ -94,7 +94,9 @@ struct PoreNetwork {
   std::vector<std::uint32_t> hidden_indices;  ///< their indices into the snapshot arrays
   std::size_t cells = 0;                 ///< tetrahedra of the periodic triangulation
   std::size_t facets = 0;                ///< triangles of the periodic triangulation
-  std::size_t closed_cells = 0;          ///< tetrahedra without a tangent sphere
+  std::size_t cells_without_sphere = 0;  ///< tetrahedra with no sphere touching all 4 spheres
+  std::size_t clipped_cells = 0;         ///< tangent spheres clipped by a fifth particle
+  std::size_t closed_bodies = 0;         ///< bodies of radius 0 (no void sphere at all)
   std::size_t flat_cells = 0;            ///< degenerate slivers (PoreOptions::flat_tolerance)
   double shell = 0;                      ///< m, image shell thickness that was certified
   std::size_t image_points = 0;          ///< points triangulated (particles + images)

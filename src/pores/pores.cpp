@@ -282,6 +282,82 @@ Triangulated triangulate(const std::vector<Vec3>& x, const std::vector<double>& 
   return out;
 }
 
+/// Periodic linked cells over the selected particles for clearance queries: the distance from
+/// a point to the nearest particle surface, min_j |z - c_j| - r_j (minimum image).
+class ClearanceGrid {
+ public:
+  ClearanceGrid(const Box& box, const std::vector<Vec3>& x, const std::vector<double>& r)
+      : box_(box), x_(x), r_(r) {
+    for (double v : r) r_max_ = std::max(r_max_, v);
+    const double spacing = std::cbrt(box.volume() / double(x.size()));
+    for (int d = 0; d < 3; ++d) {
+      n_[d] = std::max(1, std::min(256, int(box.lengths()[d] / std::max(spacing, 1e-300))));
+      h_[d] = box.lengths()[d] / n_[d];
+    }
+    start_.assign(std::size_t(n_[0]) * n_[1] * n_[2] + 1, 0);
+    std::vector<std::uint32_t> cell(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) ++start_[(cell[i] = index(x[i])) + 1];
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.resize(x.size());
+    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < x.size(); ++i) items_[fill[cell[i]]++] = std::uint32_t(i);
+  }
+
+  /// min(limit, distance from z to the nearest particle surface); only particles that could
+  /// come closer than `limit` are visited.
+  double clearance(const Vec3& z0, double limit) const {
+    const Vec3 z = box_.wrap(z0);
+    const double reach = limit + r_max_;
+    int lo[3], hi[3];
+    bool all = false;
+    for (int d = 0; d < 3; ++d) {
+      if (2 * reach >= box_.lengths()[d]) all = true;  // minimum image would miss copies
+      lo[d] = int(std::floor((z[d] - reach) / h_[d]));
+      hi[d] = int(std::floor((z[d] + reach) / h_[d]));
+      if (hi[d] - lo[d] + 1 >= n_[d]) lo[d] = 0, hi[d] = n_[d] - 1;
+    }
+    double best = limit;
+    if (all) {  // a huge sphere in a tiny box: every image of every particle
+      int m[3];
+      for (int d = 0; d < 3; ++d) m[d] = int(std::ceil(reach / box_.lengths()[d])) + 1;
+      for (std::size_t i = 0; i < x_.size(); ++i)
+        for (int a = -m[0]; a <= m[0]; ++a)
+          for (int b = -m[1]; b <= m[1]; ++b)
+            for (int c = -m[2]; c <= m[2]; ++c) {
+              const Vec3 p = x_[i] + Vec3{a * box_.lengths().x, b * box_.lengths().y, c * box_.lengths().z};
+              best = std::min(best, norm(p - z) - r_[i]);
+            }
+      return best;
+    }
+    for (int a = lo[0]; a <= hi[0]; ++a)
+      for (int b = lo[1]; b <= hi[1]; ++b)
+        for (int c = lo[2]; c <= hi[2]; ++c) {
+          const std::size_t cell = flat(wrap(a, 0), wrap(b, 1), wrap(c, 2));
+          for (std::uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
+            const std::uint32_t i = items_[k];
+            best = std::min(best, norm(box_.minimum_image_wrapped(x_[i] - z)) - r_[i]);
+          }
+        }
+    return best;
+  }
+
+ private:
+  int wrap(int v, int d) const { return ((v % n_[d]) + n_[d]) % n_[d]; }
+  std::size_t flat(int a, int b, int c) const { return (std::size_t(a) * n_[1] + b) * n_[2] + c; }
+  std::uint32_t index(const Vec3& p) const {
+    int k[3];
+    for (int d = 0; d < 3; ++d) k[d] = std::min(n_[d] - 1, std::max(0, int(p[d] / h_[d])));
+    return std::uint32_t(flat(k[0], k[1], k[2]));
+  }
+  const Box& box_;
+  const std::vector<Vec3>& x_;
+  const std::vector<double>& r_;
+  double r_max_ = 0;
+  int n_[3];
+  double h_[3];
+  std::vector<std::uint32_t> start_, items_;
+};
+
 }  // namespace
 
 PoreSpecies parse_pore_species(const std::string& name) {
@@ -354,7 +430,7 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
     ++net.attempts;
     tri = triangulate(x, rad, L, shell);
     if (tri.ok) break;
-    if (net.attempts >= 8 || shell > 4 * Lmax)
+    if (shell > 4 * Lmax)
       throw std::runtime_error("pores: could not certify the periodic triangulation (" + tri.why + ")");
     shell *= 1.5;
   }
@@ -372,12 +448,24 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
     if (!seen[k]) net.hidden_indices.push_back(sel[k]);
   net.hidden = net.hidden_indices.size();
 
+  const ClearanceGrid grid(box, x, rad);
   // Pore sphere and void volume of every tetrahedron.
   for (auto& c : cells) {
     const std::array<double, 4> r{rad[c.vertex[0]], rad[c.vertex[1]], rad[c.vertex[2]],
                                   rad[c.vertex[3]]};
     c.sphere = tangent_sphere(c.pos, r);
-    if (!c.sphere.valid) ++net.closed_cells;
+    // In a regular triangulation of unequal spheres the Apollonius sphere of a cell is not
+    // guaranteed to stay clear of the other particles (with equal radii it is: it lies inside
+    // the empty circumsphere). Clip it to its clearance from every particle, so that it lies
+    // in the void (a sphere at the same centre touching the nearest surface).
+    if (c.sphere.valid) {
+      const double clear = grid.clearance(c.sphere.centre, c.sphere.radius);
+      if (clear < c.sphere.radius * (1 - 1e-12)) {
+        ++net.clipped_cells;
+        c.sphere.radius = std::max(clear, 0.0);
+        c.sphere.valid = clear > 0;
+      }
+    }
     // Void = tetrahedron minus the sphere sectors at its vertices, Omega_i r_i^3 / 3
     // (sectors of overlapping spheres and sectors poking out of the tetrahedron are not
     // corrected: docs/pores.md).
@@ -398,8 +486,7 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
   // centres (a diagonal plane of a cube) has the polyhedron's pore sphere and is merged by the
   // rule below like any cell; a sliver that stands for the polygon between two such polyhedra
   // (the square face between two cubes) has a sphere of the facet's size that overlaps neither
-  // side enough. It has no volume and is no pore of its own: it joins one neighbour, and its
-  // other facets become that neighbour's throats (docs/pores.md).
+  // side enough: it has no volume and is no pore of its own (see "absorbed" below).
   std::vector<std::uint8_t> flat(nc, 0);
   for (std::size_t i = 0; i < nc; ++i) {
     const auto& p = cells[i].pos;
@@ -412,12 +499,19 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
     const double h_min = 3 * cells[i].volume / a_max;
     if (h_min < opt.flat_tolerance * l_max) flat[i] = 1, ++net.flat_cells;
   }
+  auto facet_circle = [&](std::size_t i, int k) {
+    std::array<Vec3, 3> p;
+    std::array<double, 3> r;
+    for (int m = 0, q2 = 0; m < 4; ++m)
+      if (m != k) p[q2] = cells[i].pos[m], r[q2] = rad[cells[i].vertex[m]], ++q2;
+    return tangent_circle(p, r);
+  };
 
   // Merging (Reboul, Vincens & Cambou 2008): adjacent tetrahedra whose inscribed spheres
   // overlap so much that the centre of one lies inside the other form one pore.
   UnionFind uf(nc);
+  std::vector<std::uint8_t> joined(nc, 0);
   if (opt.merge) {
-    std::vector<std::uint8_t> joined(nc, 0);
     for (std::size_t i = 0; i < nc; ++i) {
       const auto& a = cells[i].sphere;
       if (!a.valid) continue;
@@ -433,52 +527,66 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
         }
       }
     }
-    // A sliver that joined nothing goes to its neighbour with the largest pore sphere,
-    // preferring non-flat ones (one side only: joining both would fuse the two pores the
-    // collapsed facet separates).
-    for (std::size_t i = 0; i < nc; ++i) {
-      if (!flat[i] || joined[i]) continue;
-      std::int64_t best = -1;
-      const auto better = [&](std::size_t a, std::size_t b) {  // is a better than b?
-        if (flat[a] != flat[b]) return !flat[a];
-        if (cells[a].sphere.radius != cells[b].sphere.radius)
-          return cells[a].sphere.radius > cells[b].sphere.radius;
-        return a < b;
-      };
-      for (int k = 0; k < 4; ++k) {
-        const auto j = std::size_t(cells[i].nb[k]);
-        if (j == i) continue;
-        if (best < 0 || better(j, std::size_t(best))) best = std::int64_t(j);
-      }
-      if (best >= 0) uf.unite(std::uint32_t(i), std::uint32_t(best));
-    }
   }
+  // Absorbed cells: a tetrahedron without a sphere touching its four spheres (the Apollonius
+  // sphere does not exist: the void of the cell opens towards a facet, or is closed), and a
+  // sliver that joined nothing, is no pore of its own. A sphere growing in it leaves through
+  // its widest throat, so it joins the neighbour behind that facet (one side only: joining
+  // every side would fuse the pores a sliver separates). Its fallback size is that throat's
+  // radius; a cell whose throats are all closed stays alone as a closed pore.
+  std::vector<double> fallback(nc, 0.0);
+  std::vector<Vec3> fallback_centre(nc);
+  std::vector<std::uint8_t> absorbed(nc, 0);
+  for (std::size_t i = 0; i < nc; ++i) {
+    if (cells[i].sphere.valid && !(flat[i] && !joined[i])) continue;
+    if (!cells[i].sphere.valid) ++net.cells_without_sphere;
+    absorbed[i] = 1;
+    std::int64_t best = -1;
+    double best_r = 0;
+    fallback_centre[i] = cells[i].sphere.centre;
+    for (int k = 0; k < 4; ++k) {
+      const auto j = std::size_t(cells[i].nb[k]);
+      const TangentCircle t = facet_circle(i, k);
+      if (!t.valid || j == i) continue;
+      const bool better = best < 0 || t.radius > best_r ||
+                          (t.radius == best_r && cells[j].sphere.radius > cells[std::size_t(best)].sphere.radius);
+      if (better) best = std::int64_t(j), best_r = t.radius, fallback_centre[i] = t.centre;
+    }
+    // The fallback sphere (centred on that throat circle) must lie in the void as well.
+    fallback[i] = best_r > 0 ? std::max(0.0, grid.clearance(fallback_centre[i], best_r)) : 0.0;
+    if (opt.merge && best >= 0) uf.unite(std::uint32_t(i), std::uint32_t(best));
+  }
+
+  // Bodies. A body's sphere is the largest among its well-shaped cells with a tangent sphere,
+  // else among its slivers with one, else the largest fallback (rank 2 > 1 > 0).
   std::vector<std::int32_t> body_of_root(nc, -1);
   std::vector<std::uint32_t> body(nc);
-  std::vector<std::uint8_t> body_has_solid;  // body has a non-flat cell
+  std::vector<int> body_rank;
   for (std::size_t i = 0; i < nc; ++i) {
     const auto root = uf.find(std::uint32_t(i));
     if (body_of_root[root] < 0) {
       body_of_root[root] = std::int32_t(net.bodies.size());
       net.bodies.push_back({});
-      body_has_solid.push_back(0);
+      body_rank.push_back(-1);
     }
     body[i] = std::uint32_t(body_of_root[root]);
     PoreBody& b = net.bodies[body[i]];
     const auto& sp = cells[i].sphere;
-    // The body's sphere is the largest among its non-flat cells (a sliver's sphere is that of
-    // a facet, not of a pore), or among its slivers if it has nothing else.
-    const bool solid = !flat[i] || !opt.merge;
-    std::uint8_t& has = body_has_solid[body[i]];
-    if (b.cells == 0 || (solid && !has) || ((solid || !has) && sp.radius > b.radius)) {
-      b.radius = sp.radius;
-      b.centre = box.wrap(sp.centre);
+    const int rank = sp.valid ? (flat[i] ? 1 : 2) : 0;
+    const double r = sp.valid ? sp.radius : fallback[i];
+    int& br = body_rank[body[i]];
+    if (rank > br || (rank == br && r > b.radius)) {
+      br = rank;
+      b.radius = r;
+      b.centre = box.wrap(sp.valid ? sp.centre : fallback_centre[i]);
     }
-    has = has || solid;
-    b.open = b.open || sp.valid;
     b.void_volume += cells[i].void_volume;
     b.cell_volume += cells[i].volume;
     ++b.cells;
+  }
+  for (auto& b : net.bodies) {
+    b.open = b.radius > 0;
+    if (!b.open) ++net.closed_bodies;
   }
 
   // Throats: facets between two different bodies. Each periodic facet is visited once: from
@@ -496,13 +604,10 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
       if (j == i && !(cells[i].nb_mirror[k] > k)) continue;
       ++net.facets;
       if (opt.merge && body[i] == body[j]) continue;  // inside a merged pore
-      std::array<Vec3, 3> p;
-      std::array<double, 3> r;
-      for (int m = 0, q2 = 0; m < 4; ++m)
-        if (m != k) p[q2] = cells[i].pos[m], r[q2] = rad[cells[i].vertex[m]], ++q2;
-      TangentCircle tc = tangent_circle(p, r);
+      TangentCircle tc = facet_circle(i, std::int32_t(k));
+      const Vec3& p0 = cells[i].pos[(k + 1) % 4];
       // Orient the normal from cell i (vertex k lies on its side) to cell j.
-      if (dot(tc.normal, cells[i].pos[k] - p[0]) > 0) tc.normal = -tc.normal;
+      if (dot(tc.normal, cells[i].pos[k] - p0) > 0) tc.normal = -tc.normal;
       std::uint32_t a = body[i], b = body[j];
       if (a > b) std::swap(a, b), tc.normal = -tc.normal;
       ft.push_back({a, b, tc});

@@ -88,7 +88,7 @@ void check_sc(const Snapshot& s, double rel) {
   const auto net = analyze_pores(s);
   const std::size_t N = s.size();
   EXPECT_EQ(net.hidden, 0u);
-  EXPECT_EQ(net.closed_cells, 0u);
+  EXPECT_EQ(net.cells_without_sphere, 0u);
   ASSERT_EQ(net.bodies.size(), N) << "one cubic hole per sphere";
   ASSERT_EQ(net.throats.size(), 3 * N) << "three square throats per sphere";
   EXPECT_EQ(classify(body_radii(net), {kCub}, rel)[0], N);
@@ -101,7 +101,7 @@ void check_close_packed(const Snapshot& s, double rel) {
   const auto net = analyze_pores(s);
   const std::size_t N = s.size();
   EXPECT_EQ(net.hidden, 0u);
-  EXPECT_EQ(net.closed_cells, 0u);
+  EXPECT_EQ(net.cells_without_sphere, 0u);
   ASSERT_EQ(net.bodies.size(), 3 * N) << "1 octahedral + 2 tetrahedral holes per sphere";
   const auto nb = classify(body_radii(net), {kOct, kTet}, rel);
   EXPECT_EQ(nb[0], N);
@@ -265,8 +265,55 @@ TEST(PoreNetworkRandom, SmallRandomPackingsAreCertified) {
       double cv = 0;
       for (const auto& b : net.bodies) cv += b.cell_volume;
       EXPECT_NEAR(cv / s.box.volume(), 1, 1e-9);
+      EXPECT_EQ(net.facets, 2 * net.cells);
     }
   }
+}
+
+TEST(PoreNetworkRandom, VoidVolumeOfNonOverlappingPacking) {
+  // Random sequential addition of non-overlapping bidisperse spheres: the solid angles around
+  // each vertex add up to 4 pi, so the void volumes add up to V - sum 4/3 pi r^3 exactly even
+  // where a sphere pokes out of a tetrahedron. Every facet is shared by two cells.
+  std::mt19937 g(9);
+  std::uniform_real_distribution<double> u(0, 1);
+  Snapshot s;
+  const Vec3 L{1.2e-2, 1e-2, 1.1e-2};
+  s.box = Box(L);
+  double solid = 0;
+  for (int i = 0; i < 600 && s.size() < 400; ++i) {
+    const double r = (s.size() % 2 ? 0.3 : 1.0) * 1e-3;
+    const Vec3 p{u(g) * L.x, u(g) * L.y, u(g) * L.z};
+    bool ok = true;
+    for (std::size_t j = 0; j < s.size() && ok; ++j)
+      ok = norm(s.box.minimum_image(p - s.position[j])) > r + s.radius[j];
+    if (!ok) continue;
+    s.position.push_back(p), s.radius.push_back(r), s.species.push_back(r < 1e-3 ? 1 : 0);
+    solid += 4.0 / 3 * std::numbers::pi * r * r * r;
+  }
+  const auto net = analyze_pores(s);
+  EXPECT_EQ(net.hidden, 0u);
+  EXPECT_EQ(net.facets, 2 * net.cells);
+  EXPECT_NEAR(total_void(net) / (s.box.volume() - solid), 1, 1e-10);
+  for (const auto& t : net.throats) EXPECT_NE(t.body[0], t.body[1]);
+  // No overlaps: every body and throat is open.
+  EXPECT_EQ(net.closed_bodies, 0u);
+  for (const auto& b : net.bodies) EXPECT_GT(b.radius, 0);
+  for (const auto& t : net.throats) EXPECT_GT(t.radius, 0);
+  // Every body sphere lies in the void and touches a particle (brute force over all).
+  for (const auto& b : net.bodies) {
+    double clear = 1e300;
+    for (std::size_t j = 0; j < s.size(); ++j)
+      clear = std::min(clear, norm(s.box.minimum_image(b.centre - s.position[j])) - s.radius[j]);
+    EXPECT_NEAR(clear, b.radius, 1e-9 * b.radius);
+  }
+}
+
+TEST(PoreNetworkRandom, ThinStartingShellIsWidened) {
+  PoreOptions o;
+  o.shell = 0.2 * R;
+  const auto net = analyze_pores(fcc(3, 3, 3), o);
+  EXPECT_GT(net.attempts, 1);
+  EXPECT_EQ(net.bodies.size(), 3 * 108u);
 }
 
 TEST(PoreStats, QuantilesAndHistogram) {
