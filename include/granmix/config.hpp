@@ -31,10 +31,12 @@ struct ProtocolConfig {
   double prep_rate_tc = 1e-3;
   double randomize_tc = 200;        ///< gas mixing time at nu_init, in t_c(AA)
   double gas_speed = 0.0;           ///< initial rms speed (m/s); 0: sqrt(k/m_A) * r_A * 0.01
-  /// Relaxation: "damped" (the paper: damped dynamics at constant volume) or "fire".
-  std::string relax_method = "damped";
-  double relax_ke_ratio = 1e-9;     ///< stop when E_kin / E_pot below this ...
-  double relax_force_tol = 1e-4;    ///< ... and max |F_i| / <|f_c|> over non-rattlers below this
+  /// Relaxation of the captured states: "fire" (FIRE minimisation of the elastic energy,
+  /// default: same C*, p and K as damped dynamics within 0.1% at 30-100x less cost,
+  /// docs/validation.md) or "damped" (the paper's damped dynamics at constant volume).
+  std::string relax_method = "fire";
+  double relax_ke_ratio = 1e-9;     ///< damped: stop when E_kin / E_pot below this ...
+  double relax_force_tol = 1e-6;    ///< ... and max |F_i| / <|f_c|> below this (FIRE: this alone)
   double relax_max_tc = 6000;       ///< give up after this time (t_c(AA)); state flagged
   double relax_prep_tc = 1000;      ///< relaxation at nu_0 after the preparation (t_c(AA))
   double dnu = 1.5e-4;              ///< volumetric perturbation for K (paper: d nu ~ 0.00015)

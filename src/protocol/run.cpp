@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "granmix/analysis.hpp"
+#include "granmix/fire.hpp"
 #include "granmix/mixture.hpp"
 #include "granmix/protocol.hpp"
 #include "progress.hpp"
@@ -131,7 +132,24 @@ struct Stages {
     c.check_every = tc_aa;
     return c;
   }
-  RelaxResult relax(Driver& d, const std::string& stage) const { return d.relax_damped(criteria(), stage); }
+  RelaxResult relax(Driver& d, const std::string& stage) const {
+    if (cfg.protocol.relax_method == "damped") return d.relax_damped(criteria(), stage);
+    // FIRE minimises the elastic energy at fixed box (docs/equilibrium.md)
+    System& sys = d.system();
+    FireOptions fo;
+    fo.residual_tol = cfg.protocol.relax_force_tol;
+    fo.max_steps = std::int64_t(cfg.protocol.relax_max_tc * tc_aa / d.dt());
+    fo.dt0 = d.dt();
+    const FireResult fr = fire_relax(sys, fo);
+    RelaxResult r;
+    r.method = "fire";
+    r.converged = fr.converged;
+    r.steps = fr.steps;
+    r.time = double(fr.steps) * d.dt();
+    r.ke_ratio = 0.0;
+    r.force_ratio = static_residual(sys).max_force_ratio;
+    return r;
+  }
 };
 
 json relax_json(const RelaxResult& r, double tc) {

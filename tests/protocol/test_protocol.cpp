@@ -88,6 +88,24 @@ TEST(Driver, UnstableTimeStepStopsWithACauseAndASuggestion) {
   }
 }
 
+TEST(Run, DampedDynamicsAndFireGiveTheSameStaticState) {
+  // the same captured state relaxed both ways: C*, p and K agree (docs/validation.md)
+  std::vector<nlohmann::json> got;
+  for (const char* method : {"damped", "fire"}) {
+    const fs::path dir = fs::temp_directory_path() / (std::string("granmix_test_relax_") + method);
+    fs::remove_all(dir);
+    RunConfig c = parse_config(std::string("[mixture]\nn_a = 120\nn_b = 6\n[protocol]\nnu_states = [0.78]\n"
+                                           "remove_fines_state = false\nrelax_method = \"") + method +
+                               "\"\nrelax_force_tol = " + (method[0] == 'd' ? "1e-4" : "1e-6") + "\n");
+    got.push_back(run_protocol(c, dir.string(), RunOptions{false, ""}).at(0));
+    EXPECT_TRUE(got.back()["relax_converged"].get<bool>()) << method;
+    fs::remove_all(dir);
+  }
+  EXPECT_NEAR(got[0]["C_star"].get<double>(), got[1]["C_star"].get<double>(), 0.02);
+  EXPECT_NEAR(got[0]["p"].get<double>() / got[1]["p"].get<double>(), 1.0, 1e-3);
+  EXPECT_NEAR(got[0]["K"].get<double>() / got[1]["K"].get<double>(), 1.0, 0.02);
+}
+
 TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
   const fs::path dir = fs::temp_directory_path() / "granmix_test_run";
   fs::remove_all(dir);
