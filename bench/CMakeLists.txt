@@ -7,6 +7,11 @@ foreach(src ${bench_srcs})
   endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE granmix_core benchmark::benchmark)
+  # shared helpers (packed states, tiling) live in tests/support/; packed states are cached in
+  # the build tree so that reruns do not regenerate them
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE GRANMIX_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+                             GRANMIX_BENCH_CACHE_DIR="${CMAKE_BINARY_DIR}/bench_cache")
   if(name STREQUAL "bench_pores")
     target_link_libraries(${name} PRIVATE granmix_pores)
   endif()
