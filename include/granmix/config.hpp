@@ -52,6 +52,9 @@ struct SweepConfig {
   std::vector<int> n_b{50, 400, 1500, 4000, 22500};
   std::vector<std::uint64_t> seeds{1};
   int jobs = 2;  ///< runs in parallel
+  /// "longest-first" (best use of the cores when all runs finish) or "shortest-first" (the
+  /// most finished runs when time is short).
+  std::string order = "longest-first";
 };
 
 struct RunConfig {

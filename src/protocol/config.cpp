@@ -153,6 +153,7 @@ RunConfig parse_config(const std::string& text, const std::string& origin) {
     r.list("n_b", c.sweep.n_b);
     r.list("seeds", c.sweep.seeds);
     r.integer("jobs", c.sweep.jobs);
+    r.string("order", c.sweep.order);
     r.finish();
   }
   validate(c);
@@ -212,6 +213,8 @@ void validate(const RunConfig& c) {
       bad("sweep.n_b", "entry " + std::to_string(nb) + " gives r_B/r_A > 1 (need n_b >= phi n_a)");
   if (c.sweep.seeds.empty()) bad("sweep.seeds", "must not be empty");
   if (c.sweep.jobs < 1) bad("sweep.jobs", "must be >= 1");
+  if (c.sweep.order != "longest-first" && c.sweep.order != "shortest-first")
+    bad("sweep.order", "must be \"longest-first\" or \"shortest-first\"");
 }
 
 std::string to_toml(const RunConfig& c) {
@@ -242,7 +245,7 @@ std::string to_toml(const RunConfig& c) {
   list(c.sweep.n_b);
   o << "seeds = ";
   list(c.sweep.seeds);
-  o << "jobs = " << c.sweep.jobs << "\n";
+  o << "jobs = " << c.sweep.jobs << "\norder = \"" << c.sweep.order << "\"\n";
   return o.str();
 }
 

@@ -223,7 +223,11 @@ const std::vector<std::string>& state_columns() {
 std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   fs::create_directories(fs::path(outdir) / "checkpoint");
-  const std::string cfg_text = to_toml(cfg);
+  // what identifies the run: everything but the [sweep] section (runs of different sweeps may
+  // share a directory, one per (n_b, seed))
+  RunConfig run_cfg = cfg;
+  run_cfg.sweep = SweepConfig{};
+  const std::string cfg_text = to_toml(run_cfg);
   const std::string cfg_path = (fs::path(outdir) / "config.toml").string();
   if (fs::exists(cfg_path)) {
     if (read_text(cfg_path) != cfg_text)

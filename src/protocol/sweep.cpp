@@ -36,7 +36,9 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
       if (!fs::exists(fs::path(dir) / "states.csv")) todo.push_back(all.back());
     }
   // longest first: the cost grows with n_b (more particles and a smaller time step)
-  std::stable_sort(todo.begin(), todo.end(), [](const Job& a, const Job& b) { return a.n_b > b.n_b; });
+  const bool longest_first = cfg.sweep.order == "longest-first";
+  std::stable_sort(todo.begin(), todo.end(),
+                   [&](const Job& a, const Job& b) { return longest_first ? a.n_b > b.n_b : a.n_b < b.n_b; });
   const bool tty = opt.progress && ::isatty(STDERR_FILENO);
   std::fprintf(stderr, "sweep: %zu runs, %zu finished, %zu to do, %d at a time\n", all.size(), all.size() - todo.size(),
                todo.size(), cfg.sweep.jobs);
