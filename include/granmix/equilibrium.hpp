@@ -100,8 +100,11 @@ struct Certificate {
   std::size_t particles = 0;
   std::size_t non_rattlers = 0;
   std::size_t contacts = 0;        ///< contacts among non-rattlers (each once)
-  std::size_t contacts_opened = 0; ///< contacts of the input that no longer overlap after the polish
-  std::size_t contacts_closed = 0; ///< new overlaps after the polish
+  std::size_t contacts_opened = 0; ///< non-rattler contacts of the input that no longer overlap after the polish
+  std::size_t contacts_closed = 0; ///< new overlaps between non-rattlers after the polish
+  /// contacts touching a rattler that appeared or vanished (rattlers do not move in the solve;
+  /// FIRE leaves their overlaps near zero, so these flicker at any correction)
+  std::size_t rattler_contacts_changed = 0;
   double seconds = 0.0;            ///< wall time of the whole certificate
   std::string reason;              ///< empty when it passes, else which check failed
   /// Newton-polished positions, input (snapshot) order, wrapped; rattlers unchanged.

@@ -310,16 +310,29 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   check(KINSetNumMaxIters(k.mem, opt.max_iterations), "KINSetNumMaxIters");
   check(KINSetMaxSetupCalls(k.mem, 1), "KINSetMaxSetupCalls");  // exact Newton: fresh Jacobian every iteration
 
-  res.flag = KINSol(k.mem, k.y, opt.line_search ? KIN_LINESEARCH : KIN_NONE, k.uscale, k.fscale);
+  // KINSOL's test covers the unpinned particles only; the pinned one carries minus the sum of
+  // their forces (~ sqrt(n) ftol after an inexact PCG solve). While the full residual is above
+  // ftol, KINSol is entered again from its result with a proportionally tighter tolerance.
+  double fnormtol = opt.ftol / std::sqrt(3.0);
+  for (int attempt = 0;; ++attempt) {
+    res.flag = KINSol(k.mem, k.y, opt.line_search ? KIN_LINESEARCH : KIN_NONE, k.uscale, k.fscale);
+    long it = 0, fe = 0, li = 0;
+    KINGetNumNonlinSolvIters(k.mem, &it);
+    KINGetNumFuncEvals(k.mem, &fe);
+    if (solver == "pcg") KINGetNumLinIters(k.mem, &li);
+    res.iterations += it;
+    res.function_evals += fe;
+    res.linear_iterations += li;
+    pb.unpack(N_VGetArrayPointer(k.y));
+    res.residual_after = network_residual(net, pb.u);
+    const bool ok = res.flag == KIN_SUCCESS || res.flag == KIN_INITIAL_GUESS_OK || res.flag == KIN_STEP_LT_STPTOL;
+    if (!ok || !(res.residual_after > opt.ftol) || attempt == 3) break;
+    fnormtol *= std::max(0.01, 0.5 * opt.ftol / res.residual_after);
+    check(KINSetFuncNormTol(k.mem, fnormtol), "KINSetFuncNormTol");
+  }
   res.flag_name = kinsol_flag_name(res.flag);
   res.message = pb.last_error;
-  KINGetNumNonlinSolvIters(k.mem, &res.iterations);
-  KINGetNumFuncEvals(k.mem, &res.function_evals);
   res.jacobian_evals = pb.linear_setups;
-  if (solver == "pcg") KINGetNumLinIters(k.mem, &res.linear_iterations);
-
-  pb.unpack(N_VGetArrayPointer(k.y));
-  res.residual_after = network_residual(net, pb.u);
   // remove the rigid translation that the pin introduced
   Vec3 mean{};
   for (const auto& v : pb.u) mean += v;
@@ -359,6 +372,7 @@ std::map<std::string, double> Certificate::attributes(const std::string& p) cons
       {p + "contacts", double(contacts)},
       {p + "contacts_opened", double(contacts_opened)},
       {p + "contacts_closed", double(contacts_closed)},
+      {p + "rattler_contacts_changed", double(rattler_contacts_changed)},
       {p + "seconds", seconds},
   };
 }
@@ -405,13 +419,24 @@ Certificate certify_impl(const Snapshot& s, double kinetic_energy, const Certifi
   std::vector<Vec3> pos = xw;
   for (std::size_t p = 0; p < net.size(); ++p) pos[net.particle[p]] = s.box.wrap(net.x0[p] + nr.u[p]);
   {
+    // contact changes among non-rattlers (the network) and, separately, of contacts that touch
+    // a rattler (FIRE leaves rattler overlaps of ~ residual x <delta>, which flicker at any
+    // correction and mean nothing for the network)
     auto det = make_detector(opt.detector);
-    auto key = [](const Contact& ct) { return std::pair<std::uint32_t, std::uint32_t>(ct.i, ct.j); };
-    std::set<std::pair<std::uint32_t, std::uint32_t>> before, after;
-    for (const auto& ct : find_contacts(*det, s.box, xw, s.radius)) before.insert(key(ct));
-    for (const auto& ct : find_contacts(*det, s.box, pos, s.radius)) after.insert(key(ct));
-    for (const auto& pr : before) c.contacts_opened += !after.count(pr);
-    for (const auto& pr : after) c.contacts_closed += !before.count(pr);
+    using Key = std::pair<std::uint32_t, std::uint32_t>;
+    auto split = [&](const std::vector<Contact>& cs, std::set<Key>& nr_set, std::set<Key>& r_set) {
+      for (const auto& ct : cs) {
+        const bool both = net.local[ct.i] >= 0 && net.local[ct.j] >= 0;
+        (both ? nr_set : r_set).insert({ct.i, ct.j});
+      }
+    };
+    std::set<Key> nb, rb, na, ra;
+    split(find_contacts(*det, s.box, xw, s.radius), nb, rb);
+    split(find_contacts(*det, s.box, pos, s.radius), na, ra);
+    for (const auto& pr : nb) c.contacts_opened += !na.count(pr);
+    for (const auto& pr : na) c.contacts_closed += !nb.count(pr);
+    for (const auto& pr : rb) c.rattler_contacts_changed += !ra.count(pr);
+    for (const auto& pr : ra) c.rattler_contacts_changed += !rb.count(pr);
   }
   if (opt.keep_positions && nr.converged) c.positions = std::move(pos);
 
