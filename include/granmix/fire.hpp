@@ -12,7 +12,12 @@ struct FireOptions {
   /// Stop when max_i |F_i| / <|f_c|> (elastic forces, all particles) is below this.
   double residual_tol = 1e-6;
   std::int64_t max_steps = 2'000'000;
-  /// Initial MD time step (s); 0 = sys.default_time_step() (min t_c / 50).
+  /// Give every particle the mass of the heaviest one in the MD part (the minimum does not
+  /// depend on the masses; the fines then no longer limit the step). false = the System's
+  /// masses, mass scaling included.
+  bool uniform_mass = true;
+  /// Initial MD time step (s); 0 = t_c / 50 of the masses used (System::default_time_step()
+  /// without uniform_mass).
   double dt0 = 0.0;
   double dt_max_factor = 10.0;  ///< dt_max = dt_max_factor * dt0
   int n_min = 5;                ///< steps with P > 0 before dt may grow
@@ -42,8 +47,8 @@ struct FireResult {
 
 /// Relaxes `sys` at fixed box to a minimum of the elastic energy. FIRE is a minimiser, not
 /// dynamics: forces are evaluated with gamma = gamma_b = 0 and the box strain rate zero (the
-/// System's material and rate are restored on return, also on an exception). Particle masses
-/// (including any mass scaling) set the MD part. On return velocities are zero, forces are the
+/// System's material and rate are restored on return, also on an exception). The MD part uses
+/// the heaviest particle's mass for all (uniform_mass) or the System's masses. On return velocities are zero, forces are the
 /// elastic forces of the final state, and sys.time / sys.step are unchanged.
 FireResult fire_relax(System& sys, const FireOptions& opt = {});
 

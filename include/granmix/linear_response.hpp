@@ -78,9 +78,11 @@ Eigen::SparseMatrix<double> stiffness_matrix(const ContactNetwork& net, std::spa
 std::array<double, 3> network_pressure(const ContactNetwork& net, std::span<const Vec3> u = {});
 
 struct LinearResponseOptions {
-  /// Non-affine solve of H w = -Xi on the translation-pinned system: "ldlt" (Eigen
-  /// SimplicialLDLT, AMD ordering) or "cg" (conjugate gradient, Jacobi preconditioner).
-  std::string solver = "ldlt";
+  /// Non-affine solve of H w = -Xi on the translation-pinned system: "cg" (Eigen conjugate
+  /// gradient, Jacobi preconditioner), "ldlt" (Eigen SimplicialLDLT, AMD ordering; the
+  /// factorisation of a 3D periodic packing fills in: 5x slower than cg at N = 1050) or "auto"
+  /// (cg, and ldlt if cg does not converge).
+  std::string solver = "auto";
   double cg_tolerance = 1e-12;  ///< relative residual of the CG solve
   int min_contacts = 4;
   std::string detector = "hgrid";
@@ -103,7 +105,8 @@ struct BulkModulus {
   std::size_t contacts = 0;           ///< bonds
   double xi_norm = 0.0;               ///< |Xi| / (k <l>) per particle (rms): 0 for a Bravais lattice
   double solve_residual = 0.0;        ///< |H w + Xi| / |Xi| of the non-affine solve
-  int cg_iterations = 0;              ///< for solver "cg"
+  int cg_iterations = 0;              ///< when cg was used
+  std::string solver;                 ///< "cg" or "ldlt", as used (empty: no solve was needed)
   bool ok = false;                    ///< the solve succeeded
   std::string message;                ///< why not, when !ok
   double seconds = 0.0;               ///< wall time of assembly + solve

@@ -222,28 +222,32 @@ BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const Lin
     Eigen::SparseMatrix<double> H = stiffness_matrix(net, {}, pinned);
     H /= k;
     const Eigen::VectorXd rhs = -xi / k;
-    if (opt.solver == "ldlt") {
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
-      if (ldlt.info() != Eigen::Success) {
-        res.ok = false;
-        res.message = "SimplicialLDLT factorisation failed (singular stiffness matrix: floppy modes?)";
-      } else {
-        w = ldlt.solve(rhs);
-      }
-    } else if (opt.solver == "cg") {
+    if (opt.solver != "auto" && opt.solver != "cg" && opt.solver != "ldlt")
+      throw std::invalid_argument("linear_bulk_modulus: unknown solver '" + opt.solver + "' (expected auto, cg or ldlt)");
+    bool solved = false;
+    if (opt.solver == "cg" || opt.solver == "auto") {
       Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
       cg.setTolerance(opt.cg_tolerance);
-      cg.setMaxIterations(int(std::max<std::ptrdiff_t>(1000, 20 * dim)));
+      cg.setMaxIterations(int(std::max<std::ptrdiff_t>(1000, std::min<std::ptrdiff_t>(20 * dim, 200000))));
       cg.compute(H);
       w = cg.solve(rhs);
       res.cg_iterations = int(cg.iterations());
-      if (cg.info() != Eigen::Success) {
-        res.ok = false;
-        res.message = "conjugate gradient did not converge";
-      }
-    } else {
-      throw std::invalid_argument("linear_bulk_modulus: unknown solver '" + opt.solver + "' (expected ldlt or cg)");
+      solved = cg.info() == Eigen::Success;
+      res.solver = "cg";
+      if (!solved) res.message = "conjugate gradient did not converge";
     }
+    if (!solved && (opt.solver == "ldlt" || opt.solver == "auto")) {
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+      res.solver = "ldlt";
+      if (ldlt.info() != Eigen::Success) {
+        res.message = "SimplicialLDLT factorisation failed (singular stiffness matrix: floppy modes?)";
+      } else {
+        w = ldlt.solve(rhs);
+        solved = true;
+        res.message.clear();
+      }
+    }
+    res.ok = solved;
     res.solve_residual = (H * w - rhs).norm() / rhs.norm();
     if (res.ok && !(res.solve_residual < 1e-6)) {
       res.ok = false;

@@ -69,7 +69,15 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
   ElasticOnly guard(sys);
   Particles& p = sys.particles;
   const std::size_t n = p.size();
-  const double dt0 = opt.dt0 > 0 ? opt.dt0 : sys.default_time_step();
+  // The minimum does not depend on the masses: with uniform_mass every particle gets the mass
+  // of the heaviest one, so the stable step is that of the coarse particles (fines no longer
+  // limit it), and dt0 follows from that mass.
+  double m_max = 0.0;
+  for (double im : p.inv_mass) m_max = std::max(m_max, 1.0 / im);
+  const double dt0 = opt.dt0 > 0 ? opt.dt0
+                     : opt.uniform_mass ? sys.material.contact_duration(0.5 * m_max) / 50.0
+                                        : sys.default_time_step();
+  const double uniform_im = 1.0 / m_max;
   const double dt_max = opt.dt_max_factor * dt0;
   double dt = dt0;
   double alpha = opt.alpha_start;
@@ -122,7 +130,7 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
     // MD part (semi-implicit Euler), then the FIRE velocity mixing v <- (1-a) v + a |v| F^
     double v2 = 0.0, f2 = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      v[i] += (dt * im[i]) * f[i];
+      v[i] += (dt * (opt.uniform_mass ? uniform_im : im[i])) * f[i];
       v2 += norm2(v[i]);
       f2 += norm2(f[i]);
     }

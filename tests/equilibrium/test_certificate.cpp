@@ -59,6 +59,35 @@ TEST(Certificate, PerturbedFccLatticeReturnsToLattice) {
               c.iterations, c.residual_before, c.residual_after, c.seconds);
 }
 
+TEST(Certificate, KluAndMatrixFreePcgAgree) {
+  // the matrix-free J v of the PCG path against the assembled Jacobian of the KLU path: both
+  // must reach the same solution, the PCG one in a few inexact Newton iterations
+  const double delta = 0.02 * kR;
+  const Snapshot s = perturbed(fcc_lattice(3, kR, delta, 1), 0.1 * delta, 13);
+  const ContactNetwork net = build_contact_network(s);
+  NewtonOptions a, b;
+  a.linear_solver = "klu";
+  b.linear_solver = "pcg";
+  const NewtonResult ra = solve_force_balance(net, a), rb = solve_force_balance(net, b);
+  ASSERT_TRUE(ra.converged) << ra.flag_name;
+  ASSERT_TRUE(rb.converged) << rb.flag_name << " " << rb.message;
+  EXPECT_EQ(ra.linear_solver, "klu");
+  EXPECT_EQ(rb.linear_solver, "pcg");
+  EXPECT_LE(rb.iterations, 8);
+  double d = 0.0;
+  for (std::size_t p = 0; p < net.size(); ++p) d = std::max(d, norm(ra.u[p] - rb.u[p]));
+  EXPECT_LT(d, 1e-9 * delta);
+  // and on a disordered packing
+  const ContactNetwork jn = build_contact_network(jammed_packing(100, 100, 0.7, 0.70, 11, 1e-6, false));
+  const NewtonResult ja = solve_force_balance(jn, a), jb = solve_force_balance(jn, b);
+  ASSERT_TRUE(ja.converged && jb.converged) << ja.flag_name << " " << jb.flag_name;
+  d = 0.0;
+  for (std::size_t p = 0; p < jn.size(); ++p) d = std::max(d, norm(ja.u[p] - jb.u[p]));
+  EXPECT_LT(d, 1e-6 * jn.mean_overlap());
+  std::printf("KLU %ld / PCG %ld Newton iterations (%ld CG iterations) on a packing relaxed to 1e-6\n", ja.iterations,
+              jb.iterations, jb.linear_iterations);
+}
+
 TEST(Certificate, PerturbedScLatticeReturnsToLattice) {
   // sc under pressure is unstable against shear (negative geometric stiffness): Newton still
   // finds the force-balanced lattice, which is why the certificate is not a stability test.
@@ -194,20 +223,57 @@ TEST(Fire, StopsAtMaxSteps) {
   EXPECT_GT(r.residual, 1e-6);
 }
 
-// Timing at the paper's size (1050 particles); run with --gtest_also_run_disabled_tests.
-TEST(Certificate, DISABLED_Timing1050) {
-  const auto t0 = std::chrono::steady_clock::now();
-  System sys(random_overlapping(1000, 50, 1.0, 0.70, 21));
-  FireOptions fo;
-  fo.residual_tol = 1e-8;
-  const FireResult fr = fire_relax(sys, fo);
-  const double tf = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_TRUE(fr.converged);
-  const Snapshot s = sys.snapshot();
-  const Certificate c = certify_equilibrium(s);
-  EXPECT_TRUE(c.passes) << c.reason;
-  const BulkModulus K = linear_bulk_modulus(s);
-  std::printf("N=1050 nu=0.70: FIRE to 1e-8 %lld steps %.2f s; certificate %ld iterations %.4f s (passes=%d); "
-              "linear K %.5f in %.4f s\n",
-              (long long)fr.steps, tf, c.iterations, c.seconds, int(c.passes), K.K, K.seconds);
+// Timings at the paper's sizes; run with --gtest_also_run_disabled_tests. Prints, per state:
+// FIRE from random positions, the certificate with KLU and with PCG, the linear-response K with
+// CG and LDLT, and the paper's perturbation K (compress by d nu = 1.5e-4, FIRE to 1e-9).
+namespace {
+void timing_case(int n_a, int n_b, double nu, bool with_ldlt) {
+  using clock = std::chrono::steady_clock;
+  auto secs = [](clock::time_point a) { return std::chrono::duration<double>(clock::now() - a).count(); };
+  const double ratio = n_b > 0 ? std::cbrt(0.05 * 1000.0 / n_b) : 1.0;  // spec.md: Phi = 0.05
+  for (bool uniform : {false, true}) {
+    System sys(random_overlapping(n_a, n_b, ratio, nu, 21));
+    FireOptions fo;
+    fo.residual_tol = 1e-9;
+    fo.uniform_mass = uniform;
+    const FireResult fr = fire_relax(sys, fo);
+    std::printf("N_A=%d N_B=%d (r_B/r_A=%.3f) nu=%.2f: FIRE (uniform_mass=%d) to 1e-9: %lld steps, %.2f s, converged=%d\n",
+                n_a, n_b, ratio, nu, int(uniform), (long long)fr.steps, fr.seconds, int(fr.converged));
+    if (!uniform) continue;
+    ASSERT_TRUE(fr.converged);
+    const Snapshot s = sys.snapshot();
+    for (const char* ls : {"klu", "pcg"}) {
+      CertificateOptions co;
+      co.newton.linear_solver = ls;
+      const Certificate c = certify_equilibrium(s, co);
+      std::printf("  certificate (%s): passes=%d, %ld iterations, residual %.1e -> %.1e, correction %.1e, %zu non-rattlers, %.3f s\n",
+                  ls, int(c.passes), c.iterations, c.residual_before, c.residual_after, c.correction, c.non_rattlers,
+                  c.seconds);
+      EXPECT_TRUE(c.passes) << c.reason;
+    }
+    for (const char* sv : {"cg", "ldlt"}) {
+      if (std::string(sv) == "ldlt" && !with_ldlt) continue;
+      LinearResponseOptions lo;
+      lo.solver = sv;
+      const auto t0 = clock::now();
+      const BulkModulus K = linear_bulk_modulus(s, lo);
+      std::printf("  linear K (%s): %.6f (AA %.4f AB %.4f BB %.4f, affine %.4f), %.3f s incl. network\n", sv, K.K,
+                  K.K_part[0], K.K_part[1], K.K_part[2], K.K_affine, secs(t0));
+    }
+    const double dnu = 1.5e-4;
+    const auto t0 = clock::now();
+    System pert(s);
+    const double f = std::cbrt(nu / (nu + dnu));
+    pert.scale_box({f, f, f});
+    const double P0 = (elastic_force_residual(sys), sys.compute_forces(), sys.pressure());
+    const FireResult pr = fire_relax(pert, fo);
+    const double rA = reference_radius_A(s.radius, s.species);
+    const double Kp = 2 * rA / s.material.stiffness * nu * (pert.pressure() - P0) / dnu;
+    std::printf("  perturbation K (one-sided, d nu = %.1e): %.6f, FIRE %lld steps, %.3f s\n", dnu, Kp,
+                (long long)pr.steps, secs(t0));
+  }
 }
+}  // namespace
+
+TEST(Certificate, DISABLED_Timing1050) { timing_case(1050, 0, 0.70, true); }
+TEST(Certificate, DISABLED_Timing1000A4000B) { timing_case(1000, 4000, 0.75, false); }
