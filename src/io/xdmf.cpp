@@ -1,0 +1,134 @@
+// XDMF 3 light-data file next to an HDF5 snapshot (include/granmix/xdmf.hpp).
+#include "granmix/xdmf.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace granmix {
+namespace {
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// One HDF5 dataset reference as a DataItem.
+void hdf_item(std::ostringstream& o, const std::string& indent, const std::string& dims, const char* type,
+              int precision, const std::string& file, const char* dataset) {
+  o << indent << "<DataItem Dimensions=\"" << dims << "\" NumberType=\"" << type << "\" Precision=\"" << precision
+    << "\" Format=\"HDF\">" << file << ":" << dataset << "</DataItem>\n";
+}
+
+}  // namespace
+
+std::string xdmf_path_for(const std::string& h5_path) {
+  std::filesystem::path p(h5_path);
+  p.replace_extension(".xdmf");
+  return p.string();
+}
+
+std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
+  const std::string f = xml_escape(h5_file);
+  const std::string n = std::to_string(s.size());
+  const Vec3 L = s.box.lengths();
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+    << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+    << "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
+    << "  <Domain>\n"
+    << "    <Information Name=\"format\" Value=\"granmix-snapshot 1\"/>\n"
+    << "    <Information Name=\"box_lengths\" Value=\"" << num(L.x) << " " << num(L.y) << " " << num(L.z)
+    << "\"/>\n"
+    << "    <Information Name=\"stage\" Value=\"" << xml_escape(s.stage) << "\"/>\n"
+    << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
+    << "      <Time Value=\"" << num(s.time) << "\"/>\n"
+    << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n";
+  // Explicit connectivity 0 ... N-1 (one vertex cell per particle): without it the XDMF 3
+  // library (ParaView's Xdmf3 reader) makes no cells, and only Point Gaussian would show them.
+  o << "        <DataItem Dimensions=\"" << n << " 1\" NumberType=\"Int\" Precision=\"" << (s.size() > 2147483647u ? 8 : 4)
+    << "\" Format=\"XML\">";
+  for (std::size_t i = 0; i < s.size(); ++i) o << (i % 20 == 0 ? "\n          " : " ") << i;
+  o << "\n        </DataItem>\n"
+    << "      </Topology>\n"
+    << "      <Geometry GeometryType=\"XYZ\">\n";
+  hdf_item(o, "        ", n + " 3", "Float", 8, f, "/particles/position");
+  o << "      </Geometry>\n"
+    << "      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+  hdf_item(o, "        ", n, "Float", 8, f, "/particles/radius");
+  o << "      </Attribute>\n"
+    << "      <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+  hdf_item(o, "        ", n, "Int", 4, f, "/particles/species");
+  o << "      </Attribute>\n";
+  if (!s.velocity.empty()) {
+    o << "      <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
+    hdf_item(o, "        ", n + " 3", "Float", 8, f, "/particles/velocity");
+    o << "      </Attribute>\n";
+  }
+  o << "    </Grid>\n"
+    << "    <Grid Name=\"box\" GridType=\"Uniform\">\n"
+    << "      <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
+    << "        <DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
+    << "      </Topology>\n"
+    << "      <Geometry GeometryType=\"XYZ\">\n"
+    << "        <DataItem Dimensions=\"8 3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">\n";
+  const double x = L.x, y = L.y, z = L.z;
+  const double corners[8][3] = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0},
+                                {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
+  for (const auto& c : corners) o << "          " << num(c[0]) << " " << num(c[1]) << " " << num(c[2]) << "\n";
+  o << "        </DataItem>\n"
+    << "      </Geometry>\n"
+    << "    </Grid>\n"
+    << "  </Domain>\n"
+    << "</Xdmf>\n";
+  return o.str();
+}
+
+void write_xdmf(const std::string& h5_path, const Snapshot& s) {
+  s.validate();
+  const std::string path = xdmf_path_for(h5_path);
+  const std::string h5_name = std::filesystem::path(h5_path).filename().string();
+  const std::string text = xdmf_text(h5_name, s);
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) throw std::runtime_error("cannot create " + tmp);
+      out << text;
+      out.flush();
+      if (!out) throw std::runtime_error("cannot write " + tmp);
+    }
+    std::filesystem::rename(tmp, path);
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error("cannot write " + path + ": " + e.what());
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace granmix
