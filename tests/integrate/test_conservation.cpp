@@ -40,8 +40,10 @@ namespace {
 
 #ifdef NDEBUG
 constexpr int kEnergySteps = 100000;
+constexpr int kShort = 1;
 #else
-constexpr int kEnergySteps = 5000;  // debug / sanitizer builds: same checks, shorter run
+constexpr int kEnergySteps = 5000;  // debug / sanitizer builds: same checks, shorter runs
+constexpr int kShort = 5;
 #endif
 
 /// The W1 state (LAMMPS data, gzipped in the shared peer folder), read once per process.
@@ -167,7 +169,7 @@ TEST(Conservation, EnergyErrorScalesAsDtSquared) {
     sys.compute_forces();
     const double E0 = sys.kinetic_energy() + sys.stats().potential;
     dev[k] = 0;
-    const int steps = int(4000 * fr[0] / fr[k]);  // the same simulated time
+    const int steps = int(4000 / kShort * fr[0] / fr[k]);  // the same simulated time
     for (int n = 0; n < steps; ++n) {
       vv.step(sys, dt);
       dev[k] = std::max(dev[k], std::abs(sys.kinetic_energy() + sys.stats().potential - E0));
@@ -202,11 +204,11 @@ void expect_momentum_conserved(double gamma, int steps, Vec3 drift) {
   EXPECT_LE(worst, 1e-12 * scale);
 }
 
-TEST(Conservation, MomentumWithoutAnyDissipation) { expect_momentum_conserved(0.0, 10000, {0, 0, 0}); }
+TEST(Conservation, MomentumWithoutAnyDissipation) { expect_momentum_conserved(0.0, 10000 / kShort, {0, 0, 0}); }
 TEST(Conservation, MomentumWithDashpotAndNoBackgroundDamping) {
   // the dashpot is pairwise: momentum is conserved for gamma > 0 as long as gamma_b = 0; a net
   // drift velocity makes P0 != 0 and particles cross the periodic faces
-  expect_momentum_conserved(1.0, 10000, {3.0, -2.0, 1.0});
+  expect_momentum_conserved(1.0, 10000 / kShort, {3.0, -2.0, 1.0});
 }
 
 TEST(Conservation, BackgroundDampingDecaysMomentumExponentially) {
@@ -220,7 +222,7 @@ TEST(Conservation, BackgroundDampingDecaysMomentumExponentially) {
   VelocityVerlet vv;
   const double dt = sys.default_time_step();
   const Vec3 p0 = momentum(sys);
-  const int steps = 10000;
+  const int steps = 10000 / kShort;
   for (int n = 0; n < steps; ++n) vv.step(sys, dt);
   const double m = kDensity * sphere_volume(kRadiusA);
   const double expect = p0.x * std::exp(-0.1 * steps * dt / m);
@@ -230,7 +232,7 @@ TEST(Conservation, BackgroundDampingDecaysMomentumExponentially) {
   const double ratio = momentum(sys).x / expect;
   std::printf("  P(t) / (P0 exp(-gamma_b t / m)) - 1 = %.2e after %d steps\n", ratio - 1, steps);
   EXPECT_NEAR(ratio, 1.0, 1e-8) << "background damping is not second order in dt";
-  EXPECT_LT(momentum(sys).x, 0.8 * p0.x) << "the test should see a measurable decay";
+  EXPECT_LT(momentum(sys).x, p0.x - 0.9 * (p0.x - expect)) << "the test should see the decay";
 }
 
 }  // namespace
