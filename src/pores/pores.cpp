@@ -301,43 +301,45 @@ class ClearanceGrid {
     items_.resize(x.size());
     std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
     for (std::size_t i = 0; i < x.size(); ++i) items_[fill[cell[i]]++] = std::uint32_t(i);
+    stamp_.assign(start_.size() - 1, 0);
   }
 
-  /// min(limit, distance from z to the nearest particle surface); only particles that could
-  /// come closer than `limit` are visited.
+  /// min(limit, distance from z to the nearest particle surface over all periodic images,
+  /// i.e. min_j |minimum_image(z - c_j)| - r_j). Cells are visited in growing rings around z
+  /// until no farther particle can beat the best value, so that a huge trial sphere is cut
+  /// down by its nearest particle without scanning the box.
   double clearance(const Vec3& z0, double limit) const {
     const Vec3 z = box_.wrap(z0);
-    const double reach = limit + r_max_;
-    int lo[3], hi[3];
-    bool all = false;
-    for (int d = 0; d < 3; ++d) {
-      if (2 * reach >= box_.lengths()[d]) all = true;  // minimum image would miss copies
-      lo[d] = int(std::floor((z[d] - reach) / h_[d]));
-      hi[d] = int(std::floor((z[d] + reach) / h_[d]));
-      if (hi[d] - lo[d] + 1 >= n_[d]) lo[d] = 0, hi[d] = n_[d] - 1;
-    }
+    int c0[3];
+    for (int d = 0; d < 3; ++d) c0[d] = std::min(n_[d] - 1, std::max(0, int(z[d] / h_[d])));
+    const int m_all = std::max({n_[0], n_[1], n_[2]}) / 2 + 1;  // rings cover every cell
+    const double h_min = std::min({h_[0], h_[1], h_[2]});
     double best = limit;
-    if (all) {  // a huge sphere in a tiny box: every image of every particle
-      int m[3];
-      for (int d = 0; d < 3; ++d) m[d] = int(std::ceil(reach / box_.lengths()[d])) + 1;
-      for (std::size_t i = 0; i < x_.size(); ++i)
-        for (int a = -m[0]; a <= m[0]; ++a)
-          for (int b = -m[1]; b <= m[1]; ++b)
-            for (int c = -m[2]; c <= m[2]; ++c) {
-              const Vec3 p = x_[i] + Vec3{a * box_.lengths().x, b * box_.lengths().y, c * box_.lengths().z};
-              best = std::min(best, norm(p - z) - r_[i]);
-            }
-      return best;
-    }
-    for (int a = lo[0]; a <= hi[0]; ++a)
-      for (int b = lo[1]; b <= hi[1]; ++b)
-        for (int c = lo[2]; c <= hi[2]; ++c) {
-          const std::size_t cell = flat(wrap(a, 0), wrap(b, 1), wrap(c, 2));
-          for (std::uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
-            const std::uint32_t i = items_[k];
-            best = std::min(best, norm(box_.minimum_image_wrapped(x_[i] - z)) - r_[i]);
+    auto visit = [&](std::size_t cell) {
+      for (std::uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
+        const std::uint32_t i = items_[k];
+        const double far = best + r_[i];
+        if (far <= 0) continue;  // d - r_i >= -r_i >= best: cannot improve
+        const Vec3 d = box_.minimum_image_wrapped(x_[i] - z);
+        const double d2 = norm2(d);
+        if (d2 < far * far) best = std::min(best, std::sqrt(d2) - r_[i]);
+      }
+    };
+    ++epoch_;
+    for (int m = 0; m <= m_all; ++m) {
+      // Every unvisited cell is at Chebyshev offset >= m from z's cell, hence every particle
+      // in it at least (m - 1) h_min away.
+      if (m > 0 && (m - 1) * h_min >= best + r_max_) break;
+      for (int a = -m; a <= m; ++a)
+        for (int b = -m; b <= m; ++b)
+          for (int c = -m; c <= m; ++c) {
+            if (std::max({std::abs(a), std::abs(b), std::abs(c)}) != m) continue;
+            const std::size_t cell = flat(wrap(c0[0] + a, 0), wrap(c0[1] + b, 1), wrap(c0[2] + c, 2));
+            if (stamp_[cell] == epoch_) continue;  // a wrapped ring reaches a cell twice
+            stamp_[cell] = epoch_;
+            visit(cell);
           }
-        }
+    }
     return best;
   }
 
@@ -356,6 +358,8 @@ class ClearanceGrid {
   int n_[3];
   double h_[3];
   std::vector<std::uint32_t> start_, items_;
+  mutable std::vector<std::uint32_t> stamp_;  // cell visited in query epoch_ (one thread)
+  mutable std::uint32_t epoch_ = 0;
 };
 
 }  // namespace
