@@ -29,3 +29,13 @@ endif()
 if(TARGET granmix_sundials)
   granmix_test(equilibrium granmix_sundials)
 endif()
+
+# The notebooks (notebooks/0*.ipynb) executed headless on the shipped sweep (notebooks/data);
+# left out where Jupyter is not installed (scripts/setup installs it).
+find_program(GRANMIX_JUPYTER_NBCONVERT jupyter-nbconvert)
+if(GRANMIX_JUPYTER_NBCONVERT)
+  add_test(NAME notebooks
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/run_notebooks.sh ${CMAKE_SOURCE_DIR}
+                   ${GRANMIX_JUPYTER_NBCONVERT} $<TARGET_FILE:granmix>)
+  set_tests_properties(notebooks PROPERTIES TIMEOUT 300)
+endif()
