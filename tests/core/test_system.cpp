@@ -285,3 +285,39 @@ TEST(System, SnapshotPositionsStayInsideTheBox) {
   }
   EXPECT_GT(sys.neighbor_list().rebuilds(), 3u);
 }
+
+TEST(System, SortSpatiallyWithPositionsJustOutsideTheBox) {
+  // Between list rebuilds the storage positions may sit slightly outside [0, L) (the Verlet
+  // list wraps only at rebuilds). A re-sort at such a moment (sort_spatially is public) must
+  // neither misbehave (the cell key of a negative coordinate) nor change the physics.
+  PackingSpec spec;
+  spec.n_a = 80;
+  spec.nu = 0.3;
+  spec.seed = 21;
+  Snapshot s = random_gas(spec);
+  random_velocities(s, 1.0, 22);
+  for (auto& v : s.velocity) v += Vec3{-300, -300, -300};  // everything drifts across x, y, z = 0
+  s.material = paper_material(1.0, 0.0);
+  System sys(s);
+  VelocityVerlet vv;
+  const double dt = sys.default_time_step();
+  bool outside = false;
+  for (int n = 0; n < 400 && !outside; ++n) {
+    vv.step(sys, dt);
+    for (const auto& x : sys.particles.position) outside |= x.x < 0 || x.y < 0 || x.z < 0;
+  }
+  if (!outside) GTEST_SKIP() << "storage stayed wrapped: nothing to check";
+  sys.compute_forces();
+  const Snapshot before = sys.snapshot();
+  std::vector<Vec3> f_before(s.size());
+  for (std::size_t k = 0; k < s.size(); ++k) f_before[std::size_t(sys.particles.id[k])] = sys.particles.force[k];
+  sys.sort_spatially();
+  sys.neighbor_list().invalidate();
+  sys.compute_forces();
+  const Snapshot after = sys.snapshot();
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const std::size_t i = std::size_t(sys.particles.id[k]);
+    EXPECT_LT(norm(sys.particles.force[k] - f_before[i]), 1e-9 * (norm(f_before[i]) + 1e-12));
+  }
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(after.position[i].x, before.position[i].x);
+}
