@@ -8,9 +8,26 @@
 #include "command.hpp"
 #include "granmix/config.hpp"
 #include "granmix/run.hpp"
+#ifdef GRANMIX_HAVE_SUNDIALS
+#include "granmix/equilibrium.hpp"
+#endif
 
 namespace granmix::cli {
 namespace {
+
+/// The KINSOL equilibrium certificate for every relaxed state, when SUNDIALS is built in.
+void plug_certificate(RunOptions& ro) {
+#ifdef GRANMIX_HAVE_SUNDIALS
+  ro.certify = [](const Snapshot& s) {
+    const Certificate c = certify_equilibrium(s);
+    auto a = c.attributes("eq_");
+    a["eq_passes"] = c.passes ? 1.0 : 0.0;
+    return a;
+  };
+#else
+  (void)ro;
+#endif
+}
 
 std::string self_exe() {
   std::error_code ec;
@@ -39,6 +56,7 @@ Register reg_run("run", "The paper's protocol for one mixture (resumes an interr
     const RunConfig cfg = load_config(o->cfg);
     RunOptions ro;
     ro.progress = !o->quiet;
+    plug_certificate(ro);
     const auto rows = run_protocol(cfg, o->out, ro);
     print_table(rows);
     std::cout << nlohmann::json{{"states", rows.size()}, {"out", o->out}}.dump() << std::endl;

@@ -2,17 +2,24 @@
 // the protocol stages in order, analysis of every relaxed state, bulk modulus by perturbation,
 // checkpoints so that an interrupted run resumes without losing finished work.
 #pragma once
+#include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "granmix/config.hpp"
+#include "granmix/snapshot.hpp"
 
 namespace granmix {
 
 struct RunOptions {
   bool progress = true;  ///< progress line on stderr when it is a terminal
   std::string label;     ///< shown in the progress line
+  /// Equilibrium certificate of a relaxed state (the app plugs in the SUNDIALS/KINSOL one;
+  /// granmix_core stays free of SUNDIALS). Returns scalars for the row (keys eq_*), and must
+  /// contain "eq_passes" (1 or 0). Empty: no certificate.
+  std::function<std::map<std::string, double>(const Snapshot&)> certify;
 };
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,

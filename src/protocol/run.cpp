@@ -18,6 +18,7 @@
 
 #include "granmix/analysis.hpp"
 #include "granmix/fire.hpp"
+#include "granmix/linear_response.hpp"
 #include "granmix/mixture.hpp"
 #include "granmix/protocol.hpp"
 #include "progress.hpp"
@@ -313,6 +314,26 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     const Snapshot captured = read_snapshot((ck / ("unload_" + tag + ".h5")).string());
     StateResult res = relax_and_measure(st, captured, nu, P.dnu, tag);
     json row = flatten(res.row);
+    // linear-response K of the same static state (docs/equilibrium.md), beside the
+    // perturbation K of the paper
+    try {
+      const BulkModulus lk = linear_bulk_modulus(res.relaxed);
+      row["K_linear"] = lk.K;
+      row["K_linear_AA"] = lk.K_part[0];
+      row["K_linear_AB"] = lk.K_part[1];
+      row["K_linear_BB"] = lk.K_part[2];
+      row["K_linear_affine"] = lk.K_affine;
+      row["K_linear_ok"] = lk.ok;
+      row["K_linear_seconds"] = lk.seconds;
+    } catch (const std::exception& e) {
+      row["K_linear_error"] = e.what();
+    }
+    if (opt.certify) {
+      for (const auto& [k, v] : opt.certify(res.relaxed)) row[k] = v;
+      if (row.value("eq_passes", 0.0) != 1.0)
+        std::fprintf(stderr, "granmix: warning: state %s failed its equilibrium certificate (see eq_* columns)\n",
+                     tag.c_str());
+    }
     if (P.remove_fines_state) {
       Snapshot a_only = res.relaxed;
       Snapshot f;
