@@ -4,6 +4,9 @@
 //
 //   bench_compress SNAP.h5 --steps N [--edot-tc 1e-4] [--warm 200] [--detector hgrid]
 //                  [--skin 0.4] [--rate-per-axis R]
+//   bench_compress --make-state N_B --nu NU --out FILE.h5
+//       writes the paper's mixture N_A = 1000 + N_B relaxed at NU (tests/support/states.hpp,
+//       cached in the build tree), the starting state of the compression comparison
 //
 // edot_tc = edot_v * t_c(AA) (volumetric rate in units of the A-A contact duration, as in
 // in.protocol). Prints one JSON line: particles, steps, seconds (wall, timed loop only),
@@ -20,6 +23,7 @@
 #include "granmix/integrator.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
+#include "support/states.hpp"
 
 using namespace granmix;
 
@@ -37,9 +41,9 @@ double cpu_seconds() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string snap, det = "hgrid";
-  long steps = -1, warm = 200;
-  double edot_tc = 1e-4, skin = 0.4, rate_axis = 0.0;
+  std::string snap, det = "hgrid", out;
+  long steps = -1, warm = 200, make_nb = -1;
+  double edot_tc = 1e-4, skin = 0.4, rate_axis = 0.0, nu = 0.64;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -52,8 +56,24 @@ int main(int argc, char** argv) {
     else if (a == "--detector") det = next();
     else if (a == "--skin") skin = std::stod(next());
     else if (a == "--rate-per-axis") rate_axis = std::stod(next());
+    else if (a == "--make-state") make_nb = std::stol(next());
+    else if (a == "--nu") nu = std::stod(next());
+    else if (a == "--out") out = next();
     else if (!a.empty() && a[0] == '-') usage(("unknown option " + a).c_str());
     else snap = a;
+  }
+  if (make_nb >= 0) {
+    if (out.empty()) usage("--make-state needs --out");
+    try {
+      const Snapshot s = states::packed_mixture(int(make_nb), nu);
+      write_snapshot(out, s);
+      std::printf("{\"out\": \"%s\", \"particles\": %zu, \"nu\": %.6f}\n", out.c_str(), s.size(),
+                  [&] { double v = 0; for (double r : s.radius) v += 4.0 / 3.0 * M_PI * r * r * r; return v / s.box.volume(); }());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_compress: error: %s\n", e.what());
+      return 1;
+    }
+    return 0;
   }
   if (snap.empty() || steps < 0) usage("snapshot and --steps are required");
   try {

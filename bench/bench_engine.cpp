@@ -6,7 +6,9 @@
 //   step/NB=../<detector>/skin=..     one velocity-Verlet step: list check (+ rebuild when due),
 //                                      forces, integration; static packing, gamma_b = 0.1
 //   compress/NB=../<detector>/skin=.. the same while the box compresses at the protocol's rate
-//                                      (edot_v t_c(AA) = 1e-4, in.protocol), rebuilds included
+//                                      (edot_v t_c(AA) = 1e-4, in.protocol) from a relaxed
+//                                      packing at nu_0 = 0.64 (the protocol's loading branch),
+//                                      rebuilds included
 //
 // The counter ns_per_particle_step is wall time per step divided by N, cpu_ns_... the same in
 // process CPU time (robust against other jobs on a shared machine). States come from
@@ -30,10 +32,10 @@ using namespace granmix;
 
 namespace {
 
-const Snapshot& state(int nb) {
-  static std::map<int, Snapshot> cache;
-  auto it = cache.find(nb);
-  if (it == cache.end()) it = cache.emplace(nb, states::packed_mixture(nb)).first;
+const Snapshot& state(int nb, double nu = 0.82) {
+  static std::map<std::pair<int, double>, Snapshot> cache;
+  auto it = cache.find({nb, nu});
+  if (it == cache.end()) it = cache.emplace(std::make_pair(nb, nu), states::packed_mixture(nb, nu)).first;
   return it->second;
 }
 
@@ -77,7 +79,8 @@ void detect(benchmark::State& st, int nb, std::string det_name, double skin_fact
 }
 
 void step(benchmark::State& st, int nb, std::string det_name, double skin_factor, bool compress) {
-  const Snapshot& s = state(nb);
+  // compression starts where the protocol's loading does: a relaxed packing at nu_0 = 0.64
+  const Snapshot& s = compress ? state(nb, 0.64) : state(nb);
   SystemOptions opt;
   opt.detector = det_name;
   opt.skin_factor = skin_factor;
@@ -96,6 +99,7 @@ void step(benchmark::State& st, int nb, std::string det_name, double skin_factor
   st.counters["N"] = n;
   st.counters["contacts_per_particle"] = double(sys.stats().contacts) / n;
   st.counters["rebuilds_per_1k_steps"] = 1000.0 * double(sys.neighbor_list().rebuilds() - r0) / it;
+  st.counters["nu"] = sys.volume_fraction();
   st.counters["ns_per_particle_step"] = sec * 1e9 / (n * it);
   st.counters["cpu_ns_per_particle_step"] = cpu * 1e9 / (n * it);
 }
@@ -116,7 +120,7 @@ int main(int argc, char** argv) {
         benchmark::RegisterBenchmark(("step/" + tag + "/skin=" + std::to_string(sk).substr(0, 3)).c_str(),
                                      [=](benchmark::State& s) { step(s, nb, d, sk, false); })
             ->Unit(benchmark::kMicrosecond);
-      benchmark::RegisterBenchmark(("compress/" + tag + "/skin=0.4").c_str(),
+      benchmark::RegisterBenchmark(("compress/" + tag + "/skin=0.4/from_nu=0.64").c_str(),
                                    [=](benchmark::State& s) { step(s, nb, d, 0.4, true); })
           ->Unit(benchmark::kMicrosecond);
     }

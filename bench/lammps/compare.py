@@ -6,9 +6,11 @@ Runs Debian's `lmp` (one process, one thread, the peer's in.bench / common.lmp s
 (on the same states after `granmix import-lammps`), alternating, for
   W1: 1050 monodisperse spheres at nu = 0.82 (LAMMPS neighbor style bin),
   W2: 1000 A + 22500 B (r_B/r_A = 0.1305) at nu = 0.82 (LAMMPS neighbor style multi),
-and then the same states during isotropic compression at the protocol's strain rate
+and then the same mixtures during isotropic compression at the protocol's strain rate
 (edot_v t_c(AA) = 1e-4: LAMMPS `fix deform ... trate` via bench/lammps/in.compress, granmix via
-build/.../bench/bench_compress). Prints ns per particle-step of each program per round, the
+build/.../bench/bench_compress), both starting from the same relaxed packing at nu_0 = 0.64
+(the protocol's loading branch; made by bench_compress --make-state, given to LAMMPS through
+`granmix export-lammps`). Prints ns per particle-step of each program per round, the
 medians and the ratio LAMMPS / granmix; the last line is a JSON summary.
 
 Timing: each program's own timer of the stepping loop (LAMMPS "Loop time", granmix
@@ -38,8 +40,9 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 PEER = os.path.normpath(os.path.join(ROOT, "..", "shared", "peers", "lammps"))
 
 WORKLOADS = {
-    "W1": {"data": "packed_w1.data", "rmin": "1.5e-3", "nstyle": "bin", "what": "1050 monodisperse"},
-    "W2": {"data": "packed_w2.data", "rmin": "1.957434e-4", "nstyle": "multi", "what": "1000 A + 22500 B"},
+    "W1": {"data": "packed_w1.data", "rmin": "1.5e-3", "nstyle": "bin", "what": "1050 monodisperse", "nb": 50},
+    "W2": {"data": "packed_w2.data", "rmin": "1.957434e-4", "nstyle": "multi", "what": "1000 A + 22500 B",
+           "nb": 22500},
 }
 TARGET = {"W1": 5.0, "W2": 3.0, "compress": 3.0}
 
@@ -62,10 +65,10 @@ CPU = re.compile(r"([0-9.]+)% CPU use with")
 BUILDS = re.compile(r"Neighbor list builds = (\d+)")
 
 
-def lammps(args, tmp, inp, wl, nsteps, log):
+def lammps(args, tmp, inp, wl, nsteps, log, data=None):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     w = WORKLOADS[wl]
-    cmd = [args.lmp, "-nocite", "-in", inp, "-var", "data", w["data"], "-var", "rmin", w["rmin"],
+    cmd = [args.lmp, "-nocite", "-in", inp, "-var", "data", data or w["data"], "-var", "rmin", w["rmin"],
            "-var", "nstyle", w["nstyle"], "-var", "nwarm", str(args.nwarm), "-var", "nsteps", str(nsteps),
            "-log", log, "-screen", "none"]
     _, cpu, _ = run(cmd, tmp, env)
@@ -110,11 +113,11 @@ def measure_static(args, tmp, wl, nsteps, rnd):
 def measure_compress(args, tmp, wl, nsteps, rnd):
     res = {}
     order = ["lammps", "granmix"] if rnd % 2 == 0 else ["granmix", "lammps"]
-    h5 = os.path.join(tmp, wl + ".h5")
+    h5 = os.path.join(tmp, "c_%s.h5" % wl)
     for prog in order:
         if prog == "lammps":
-            a = lammps(args, tmp, "in.compress", wl, nsteps, "c%s_r%d.log" % (wl, rnd))
-            z = lammps(args, tmp, "in.compress", wl, 0, "c%s_r%d_zero.log" % (wl, rnd))
+            a = lammps(args, tmp, "in.compress", wl, nsteps, "c%s_r%d.log" % (wl, rnd), "c_%s.data" % wl)
+            z = lammps(args, tmp, "in.compress", wl, 0, "c%s_r%d_zero.log" % (wl, rnd), "c_%s.data" % wl)
             res["lammps"] = {
                 "ns": a["seconds"] * 1e9 / (a["steps"] * a["atoms"]),
                 "cpu_ns": (a["process_cpu"] - z["process_cpu"]) * 1e9 / (a["steps"] * a["atoms"]),
@@ -186,6 +189,13 @@ def main():
             with gzip.open(os.path.join(PEER, data + ".gz"), "rb") as src, open(os.path.join(tmp, data), "wb") as dst:
                 shutil.copyfileobj(src, dst)
             run([args.granmix, "import-lammps", os.path.join(tmp, data), "--out", os.path.join(tmp, wl + ".h5")], tmp)
+        if not args.no_compress:
+            # compression starts from a relaxed packing of the same mixture at nu_0 = 0.64 (where
+            # the protocol's loading starts), made by the engine and cached in the build tree
+            for wl in wls:
+                h5 = os.path.join(tmp, "c_%s.h5" % wl)
+                run([args.bench_compress, "--make-state", str(WORKLOADS[wl]["nb"]), "--nu", "0.64", "--out", h5], tmp)
+                run([args.granmix, "export-lammps", h5, "--out", os.path.join(tmp, "c_%s.data" % wl)], tmp)
         lv = subprocess.run([args.lmp, "-h"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True).stdout
         m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.*)", lv)
         print("LAMMPS: %s; granmix: %s; %d rounds, alternating; ns per particle-step" % (

@@ -151,15 +151,19 @@ inline Snapshot compress_gas(Snapshot gas, double nu_target, int compress_steps,
   return out;
 }
 
-/// The paper's mixture N_A = 1000 + n_b at nu = 0.82 (n_b = 50: W1; 22500: W2; others made
-/// here and cached).
-inline Snapshot packed_mixture(int n_b) {
-  if (n_b == 50 || n_b == 0) return peer_state("packed_w1");
-  if (n_b == 22500) return peer_state("packed_w2");
-  const std::string h5 = cache_dir() + "/packed_1000_" + std::to_string(n_b) + ".h5";
+/// The paper's mixture N_A = 1000 + n_b at volume fraction nu. At nu = 0.82 the LAMMPS peer's
+/// states are used where they exist (n_b = 50: W1, 1050 equal spheres; 22500: W2); every other
+/// (n_b, nu) is made here (gas at 0.3 -> compressed to nu -> relaxed) and cached.
+inline Snapshot packed_mixture(int n_b, double nu = 0.82) {
+  const bool peer = std::abs(nu - 0.82) < 1e-12;
+  if (peer && n_b == 50) return peer_state("packed_w1");
+  if (peer && n_b == 22500) return peer_state("packed_w2");
+  char tag[64];
+  std::snprintf(tag, sizeof tag, "packed_1000_%d_nu%.3f.h5", n_b, nu);
+  const std::string h5 = cache_dir() + "/" + tag;
   if (std::filesystem::exists(h5)) return read_snapshot(h5);
   const double rb = size_ratio(1000, n_b) * kRadiusA;
-  Snapshot s = compress_gas(random_gas(1000, n_b, rb, 0.3, 20160000 + n_b), 0.82, 50000, 20000, 10000);
+  Snapshot s = compress_gas(random_gas(1000, n_b, rb, 0.3, 20160000 + n_b), nu, 50000, 20000, 10000);
   write_snapshot(h5, s);
   return s;
 }
