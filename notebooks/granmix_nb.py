@@ -87,7 +87,10 @@ def read_csv(path) -> dict:
     path = Path(path)
     opener = gzip.open if path.suffix == ".gz" else open
     with opener(path, "rt", newline="") as f:
-        rows = list(csv.reader(f))
+        return _table(list(csv.reader(f)))
+
+
+def _table(rows):
     if not rows:
         return {}
     header, body = rows[0], rows[1:]
@@ -187,8 +190,8 @@ class States:
         """For the states at `nu`: per mixture (N_B), mean x, mean y, std of y over seeds,
         number of seeds; sorted by x. Rows with y NaN are ignored."""
         sub = self.at_nu(nu)
-        yv = np.asarray(y(sub) if callable(y) else sub[y], dtype=float)
-        xv = np.asarray(x(sub) if callable(x) else sub[x], dtype=float)
+        yv = np.asarray(y(sub) if callable(y) else sub.get(y), dtype=float)
+        xv = np.asarray(x(sub) if callable(x) else sub.get(x), dtype=float)
         nb = sub["N_B_total"].astype(int)
         out = []
         for n in sorted(set(nb.tolist())):
@@ -219,14 +222,8 @@ def load_states(sweep=None) -> States:
     parts = [r / "states.csv" for r in run_dirs(d) if (r / "states.csv").exists()]
     if not parts:
         raise FileNotFoundError(f"{d}: neither states.csv nor runs/*/states.csv")
-    import io
     text = combine_states(parts)
-    tmp = Path(tempfile.gettempdir()) / f"granmix_nb_states_{os.getpid()}.csv"
-    tmp.write_text(text)
-    try:
-        return States(read_csv(tmp), f"{len(parts)} runs under {d}/runs")
-    finally:
-        tmp.unlink()
+    return States(_table(list(csv.reader(text.splitlines()))), f"{len(parts)} runs under {d}/runs")
 
 
 def snapshots(sweep=None):
@@ -416,8 +413,8 @@ def parity(ax, S, y, x, label=True, lo=None, hi=None, **kw):
     allx, ally = [], []
     for nu in S.nu_levels():
         sub = S.at_nu(nu)
-        xv = np.asarray(x(sub) if callable(x) else sub[x], float)
-        yv = np.asarray(y(sub) if callable(y) else sub[y], float)
+        xv = np.asarray(x(sub) if callable(x) else sub.get(x), float)
+        yv = np.asarray(y(sub) if callable(y) else sub.get(y), float)
         ax.plot(xv, yv, "o", color=nu_color(nu), ms=5, label=(f"$\\nu$={nu:.2f}" if label else None), **kw)
         allx.append(xv)
         ally.append(yv)

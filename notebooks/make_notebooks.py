@@ -718,6 +718,10 @@ else:
     ns = a[:, 3] / (a[:, 4] * a[:, 1]) * 1e9
     axs[1].semilogx(a[:, 1], ns, "o")
     axs[1].set_xlabel("$N^T$"); axs[1].set_ylabel("ns per particle-step (load/unload)")
+    for ax in axs:
+        ticks = np.unique(a[:, 1])
+        ax.set_xticks(ticks); ax.set_xticklabels([str(int(t)) for t in ticks], rotation=45, fontsize=7)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     fig.tight_layout()
     nb.save(fig, "speed_runs")
     plt.show()

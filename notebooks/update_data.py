@@ -7,7 +7,7 @@ Copies, keeping the layout of a sweep directory (so the notebooks read both alik
 - states.csv: the rows of every finished run (runs/*/states.csv), header order of the first;
 - runs/nb*_seed*/run.json of every finished run (timings, nu_c; ~1.5 KB each);
 - runs/nb{min}_seed1/pv.csv and runs/nb{max}_seed1/pv.csv (the p-V curves);
-- the relaxed snapshots at nu = 0.69 and 0.82 of the smallest and the largest N_B (seed 1), or
+- the relaxed snapshots (and their .xdmf, when the run wrote one) at nu = 0.69 and 0.82 of the smallest and the largest N_B (seed 1), or
   of the N_B given with --snapshot-nb;
 - next to each snapshot pores_A_<stem>.csv.gz: kind,radius of `granmix pores --species A`
   (for 04_pores.ipynb where no binary with `pores` is built).
@@ -53,7 +53,7 @@ def main():
         if n_b in (nbs[0], nbs[-1]) and (r / "pv.csv").exists():
             shutil.copy2(r / "pv.csv", d / "pv.csv")
         if n_b not in chosen:
-            for old in list(d.glob("state_nu*.h5")) + list(d.glob("pores_*.csv.gz")) + (
+            for old in list(d.glob("state_nu*.h5")) + list(d.glob("state_nu*.xdmf")) + list(d.glob("pores_*.csv.gz")) + (
                     [d / "pv.csv"] if n_b not in (nbs[0], nbs[-1]) else []):
                 old.unlink(missing_ok=True)
             continue
@@ -62,6 +62,8 @@ def main():
             if not s.exists():
                 continue
             shutil.copy2(s, d / s.name)
+            if s.with_suffix(".xdmf").exists():        # ParaView description (write_xdmf)
+                shutil.copy2(s.with_suffix(".xdmf"), d / s.with_suffix(".xdmf").name)
             exe = nb.granmix_exe("pores")
             if exe is None:
                 print("no granmix binary with `pores`: pores CSV not refreshed", file=sys.stderr)
