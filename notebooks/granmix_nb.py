@@ -103,18 +103,31 @@ def _table(rows):
     return {h: _convert(v) for h, v in cols.items()}
 
 
+def run_key(run):
+    """(N_B, seed) of a run directory: from its name nb{N}_seed{S}, else from its run.json."""
+    run = Path(run)
+    try:
+        nb, seed = run.name[2:].split("_seed")
+        if run.name.startswith("nb"):
+            return int(nb), int(seed)
+    except ValueError:
+        pass
+    try:
+        j = read_json(run / "run.json")
+        n_b = next(int(l.split("=")[1]) for l in j["config"].splitlines() if l.startswith("n_b"))
+        return n_b, int(j.get("seed", 1))
+    except (OSError, KeyError, StopIteration, ValueError):
+        return (10**12, 0)
+
+
 def run_dirs(sweep=None):
-    """The run directories runs/nb*_seed*/ of a sweep, sorted by N_B then seed."""
+    """The run directories runs/nb*_seed*/ of a sweep, sorted by N_B then seed; a single
+    run directory (`granmix run --out DIR`) is its own one run."""
     d = sweep_dir(sweep)
     found = [Path(p) for p in glob.glob(str(d / "runs" / "nb*_seed*")) if Path(p).is_dir()]
-
-    def key(p):
-        try:
-            nb, seed = p.name[2:].split("_seed")
-            return int(nb), int(seed)
-        except ValueError:
-            return (10**12, 0)
-    return sorted(found, key=key)
+    if not found and (d / "run.json").exists():
+        found = [d]
+    return sorted(found, key=run_key)
 
 
 def combine_states(paths, out=None):
@@ -230,7 +243,7 @@ def snapshots(sweep=None):
     """{(N_B, seed, nu): path} of the relaxed snapshots runs/nb*_seed*/state_nu*.h5."""
     out = {}
     for r in run_dirs(sweep):
-        nb, seed = (int(v) for v in r.name[2:].split("_seed"))
+        nb, seed = run_key(r)
         for p in sorted(r.glob("state_nu*.h5")):
             nu = float(p.stem[len("state_nu"):])
             out[(nb, seed, round(nu, 4))] = p

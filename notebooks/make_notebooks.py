@@ -698,7 +698,7 @@ for r in nb.run_dirs():
     f = r / "run.json"
     if f.exists():
         j = nb.read_json(f)
-        nbv = int(r.name[2:].split("_seed")[0])
+        nbv = nb.run_key(r)[0]
         t = j.get("timings_s", {})
         steps = j.get("unloading", {}).get("steps", float("nan"))
         n_a = 1000
