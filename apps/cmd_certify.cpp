@@ -53,7 +53,8 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
       FireOptions fo;
       fo.residual_tol = *fire_tol;
       const FireResult fr = fire_relax(sys, fo);
-      out["fire"] = {{"converged", fr.converged}, {"steps", fr.steps}, {"residual", num(fr.residual)},
+      out["fire"] = {{"converged", fr.converged}, {"steps", fr.steps}, {"residual", num(fr.residual)}, {"unjammed", fr.unjammed},
+                     {"precision_floor", num(fr.precision_floor)},
                      {"seconds", fr.seconds}};
       s = sys.snapshot();
     }
@@ -64,9 +65,11 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
                 {"converged", c.converged},
                 {"kinsol_flag", c.kinsol_flag_name},
                 {"iterations", c.iterations},
+                {"linear_iterations", c.linear_iterations},
                 {"residual_before", num(c.residual_before)},
                 {"residual_after", num(c.residual_after)},
                 {"correction", num(c.correction)},
+                {"newton_ftol", num(c.newton_ftol)},
                 {"mean_overlap", num(c.mean_overlap)},
                 {"kinetic_ratio", num(c.kinetic_ratio)},
                 {"rattler_force", num(c.rattler_force)},

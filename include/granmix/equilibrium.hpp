@@ -23,7 +23,8 @@ namespace granmix {
 
 struct NewtonOptions {
   /// KINSOL stops when max_i |F_i| / <|f_c|> <= ftol (KINSetFuncNormTol, on components:
-  /// ftol / sqrt(3) is passed so that the per-particle vector norm satisfies it).
+  /// ftol / sqrt(3) is passed so that the per-particle vector norm satisfies it). Raised to the
+  /// rounding floor 10 eps_mach <l> / <delta> when that is larger (packings near jamming).
   double ftol = 1e-11;
   /// KINSetScaledStepTol, in units of the mean overlap <delta>.
   double step_tol = 1e-14;
@@ -39,7 +40,8 @@ struct NewtonOptions {
   /// unknowns, pcg above: the direct factorisation of a 3D periodic packing fills in).
   std::string linear_solver = "auto";
   long auto_klu_max_unknowns = 3000;
-  int pcg_max_iterations = 5000;  ///< per linear solve
+  int pcg_max_iterations = 20000;  ///< per linear solve
+  double pcg_eta = 1e-4;           ///< relative accuracy of each PCG solve (KIN_ETACONSTANT)
   /// Fill-reducing ordering of KLU: "amd" (symmetric, the right one for a stiffness matrix)
   /// or "colamd" (KLU's default).
   std::string klu_ordering = "amd";
@@ -57,6 +59,7 @@ struct NewtonResult {
   std::string linear_solver;       ///< "klu" or "pcg", as used
   double residual_before = 0.0;    ///< max |F_i| / <|f_c|> at u = 0
   double residual_after = 0.0;     ///< the same at the solution
+  double ftol_used = 0.0;          ///< max(ftol, rounding floor)
   double correction = 0.0;         ///< max_i |u_i - <u>| / <delta>, rigid translation removed
   std::size_t bonds_opened = 0;    ///< bonds whose overlap is negative at the solution
   std::vector<Vec3> u;             ///< displacements (m) per local particle, mean translation removed
@@ -90,9 +93,11 @@ struct Certificate {
   int kinsol_flag = 0;
   std::string kinsol_flag_name;
   long iterations = 0;             ///< Newton iterations
+  long linear_iterations = 0;      ///< PCG iterations in all (0 with KLU)
   double residual_before = 0.0;    ///< max |F_i| / <|f_c|> of the input (non-rattlers, elastic forces)
   double residual_after = 0.0;     ///< the same after the Newton solve
   double correction = 0.0;         ///< max |u| / <delta> (rigid translation removed)
+  double newton_ftol = 0.0;        ///< the Newton tolerance used (NewtonResult::ftol_used)
   double mean_overlap = 0.0;       ///< m, <delta> over the non-rattler contacts
   double mean_force = 0.0;         ///< N, <|f_c|> = k <delta>
   double kinetic_ratio = 0.0;      ///< E_kin / E_pot of the input (0 without velocities)

@@ -25,6 +25,10 @@ struct FireOptions {
   double f_dec = 0.5;
   double alpha_start = 0.1;
   double f_alpha = 0.99;
+  /// Stop (unjammed = true, converged = false) when the mean overlap <delta> of the contacts
+  /// falls below this fraction of the smallest radius, or when no contact is left: below
+  /// jamming the energy decays to zero and a relative force criterion can never be met.
+  double unjammed_overlap = 1e-7;
   /// Recompute <|f_c|> (an extra pass over the pairs) every this many steps, and always
   /// before declaring convergence.
   int mean_force_every = 50;
@@ -35,6 +39,7 @@ struct FireOptions {
 
 struct FireResult {
   bool converged = false;
+  bool unjammed = false;         ///< stopped because the packing lost its overlaps (below jamming)
   std::int64_t steps = 0;        ///< force evaluations after the first
   std::int64_t restarts = 0;     ///< steps with P = F.v <= 0 (velocities zeroed)
   double residual = 0.0;         ///< final max |F_i| / <|f_c|>
@@ -42,6 +47,9 @@ struct FireResult {
   double mean_force = 0.0;       ///< N, final <|f_c|> over contacts with overlap > 0
   double potential = 0.0;        ///< J, final elastic energy
   double final_dt = 0.0;         ///< s
+  /// eps_mach L_max / <delta>: the smallest residual that absolute coordinates can resolve
+  /// (positions carry ~eps_mach L); a residual_tol near or below it cannot be reached.
+  double precision_floor = 0.0;
   double seconds = 0.0;          ///< wall time
 };
 

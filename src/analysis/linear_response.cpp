@@ -1,5 +1,9 @@
 // Frozen contact network, its stiffness matrix and the linear-response bulk modulus
 // (derivation in docs/equilibrium.md).
+// GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen's sparse
+// kernels are inlined here with -march=native (a false positive in avx512fintrin.h).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
 #include "granmix/linear_response.hpp"
 
 #include <Eigen/IterativeLinearSolvers>

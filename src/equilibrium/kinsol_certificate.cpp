@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -303,8 +304,12 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   } else {
     check(KINSetJacTimesVecFn(k.mem, kin_jtimes), "KINSetJacTimesVecFn");
     check(KINSetPreconditioner(k.mem, kin_psetup, kin_psolve), "KINSetPreconditioner");
+    // A certificate starts next to the solution: solve each Newton system to a fixed relative
+    // accuracy (the default Eisenstat-Walker forcing starts at eta = 0.5, which near jamming,
+    // where H is ill-conditioned, gives steps the line search rejects).
+    check(KINSetEtaForm(k.mem, KIN_ETACONSTANT), "KINSetEtaForm");
+    check(KINSetEtaConstValue(k.mem, opt.pcg_eta), "KINSetEtaConstValue");
   }
-  check(KINSetFuncNormTol(k.mem, opt.ftol / std::sqrt(3.0)), "KINSetFuncNormTol");
   check(KINSetScaledStepTol(k.mem, opt.step_tol / step_scale), "KINSetScaledStepTol");
   check(KINSetMaxNewtonStep(k.mem, 1.0), "KINSetMaxNewtonStep");
   check(KINSetNumMaxIters(k.mem, opt.max_iterations), "KINSetNumMaxIters");
@@ -313,7 +318,15 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   // KINSOL's test covers the unpinned particles only; the pinned one carries minus the sum of
   // their forces (~ sqrt(n) ftol after an inexact PCG solve). While the full residual is above
   // ftol, KINSol is entered again from its result with a proportionally tighter tolerance.
-  double fnormtol = opt.ftol / std::sqrt(3.0);
+  // Rounding floor of the residual: each bond force k (R - l) carries an error ~ eps_mach l,
+  // i.e. eps_mach <l> / <delta> relative to <|f_c|> (5e-11 at delta/l = 4e-6, a packing near
+  // jamming); an ftol below ~10x that cannot be met and only makes the line search fail.
+  double mean_l = 0.0;
+  for (const auto& b : net.bonds) mean_l += norm(b.d0);
+  mean_l /= double(net.bonds.size());
+  res.ftol_used = std::max(opt.ftol, 10.0 * std::numeric_limits<double>::epsilon() * mean_l / pb.delta);
+  double fnormtol = res.ftol_used / std::sqrt(3.0);
+  check(KINSetFuncNormTol(k.mem, fnormtol), "KINSetFuncNormTol");
   for (int attempt = 0;; ++attempt) {
     res.flag = KINSol(k.mem, k.y, opt.line_search ? KIN_LINESEARCH : KIN_NONE, k.uscale, k.fscale);
     long it = 0, fe = 0, li = 0;
@@ -326,8 +339,8 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
     pb.unpack(N_VGetArrayPointer(k.y));
     res.residual_after = network_residual(net, pb.u);
     const bool ok = res.flag == KIN_SUCCESS || res.flag == KIN_INITIAL_GUESS_OK || res.flag == KIN_STEP_LT_STPTOL;
-    if (!ok || !(res.residual_after > opt.ftol) || attempt == 3) break;
-    fnormtol *= std::max(0.01, 0.5 * opt.ftol / res.residual_after);
+    if (!ok || !(res.residual_after > res.ftol_used) || attempt == 3) break;
+    fnormtol *= std::max(0.01, 0.5 * res.ftol_used / res.residual_after);
     check(KINSetFuncNormTol(k.mem, fnormtol), "KINSetFuncNormTol");
   }
   res.flag_name = kinsol_flag_name(res.flag);
@@ -346,10 +359,10 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   for (const auto& b : net.bonds)
     if (b.rest - norm(b.d0 + pb.u[b.a] - pb.u[b.b]) < 0) ++res.bonds_opened;
   const bool ok_flag = res.flag == KIN_SUCCESS || res.flag == KIN_INITIAL_GUESS_OK || res.flag == KIN_STEP_LT_STPTOL;
-  res.converged = ok_flag && std::isfinite(res.residual_after) && res.residual_after <= opt.ftol;
+  res.converged = ok_flag && std::isfinite(res.residual_after) && res.residual_after <= res.ftol_used;
   if (ok_flag && !res.converged && res.message.empty())
     res.message = "KINSOL stopped (" + res.flag_name + ") with residual " + std::to_string(res.residual_after) +
-                  " above ftol";
+                  " above ftol " + std::to_string(res.ftol_used);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
@@ -365,6 +378,7 @@ std::map<std::string, double> Certificate::attributes(const std::string& p) cons
       {p + "residual_before", residual_before},
       {p + "residual_after", residual_after},
       {p + "correction", correction},
+      {p + "newton_ftol", newton_ftol},
       {p + "mean_overlap", mean_overlap},
       {p + "kinetic_ratio", kinetic_ratio},
       {p + "rattler_force", rattler_force},
@@ -411,9 +425,11 @@ Certificate certify_impl(const Snapshot& s, double kinetic_energy, const Certifi
   c.kinsol_flag = nr.flag;
   c.kinsol_flag_name = nr.flag_name;
   c.iterations = nr.iterations;
+  c.linear_iterations = nr.linear_iterations;
   c.residual_before = nr.residual_before;
   c.residual_after = nr.residual_after;
   c.correction = nr.correction;
+  c.newton_ftol = nr.ftol_used;
 
   // polished positions (input order) and the contact changes they imply
   std::vector<Vec3> pos = xw;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <tuple>
 
@@ -78,6 +79,7 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
                      : opt.uniform_mass ? sys.material.contact_duration(0.5 * m_max) / 50.0
                                         : sys.default_time_step();
   const double uniform_im = 1.0 / m_max;
+  const double r_min = n ? *std::min_element(p.radius.begin(), p.radius.end()) : 0.0;
   const double dt_max = opt.dt_max_factor * dt0;
   double dt = dt0;
   double alpha = opt.alpha_start;
@@ -100,6 +102,10 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
     res.residual = resid;
     res.max_force = fmax;
     res.mean_force = fmean;
+    if (!(fmean > opt.unjammed_overlap * r_min * sys.material.stiffness)) {
+      res.unjammed = true;  // <delta> = <|f_c|> / k below the floor, or no contact at all
+      break;
+    }
     if (resid < opt.residual_tol) {
       res.converged = true;
       break;
@@ -145,6 +151,10 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
   res.steps = step;
   res.potential = sys.stats().potential;
   res.final_dt = dt;
+  if (fmean > 0)
+    res.precision_floor = std::numeric_limits<double>::epsilon() *
+                          std::max({sys.box.lengths().x, sys.box.lengths().y, sys.box.lengths().z}) /
+                          (fmean / sys.material.stiffness);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

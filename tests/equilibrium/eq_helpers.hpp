@@ -85,6 +85,7 @@ inline Snapshot jammed_packing(int n_a, int n_b, double size_ratio, double nu, s
   FireOptions fo;
   fo.residual_tol = fire_tol;
   const FireResult fr = fire_relax(sys, fo);
+  if (fr.unjammed) throw std::runtime_error("jammed_packing: the packing unjammed (nu below jamming)");
   if (!fr.converged) throw std::runtime_error("jammed_packing: FIRE did not converge");
   Snapshot s = sys.snapshot();
   if (polish) {

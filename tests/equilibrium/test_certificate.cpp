@@ -213,6 +213,15 @@ TEST(Fire, RelaxesRandomPacking) {
               (long long)r.restarts, r.seconds);
 }
 
+TEST(Fire, ReportsUnjammedPacking) {
+  // below jamming (nu = 0.45) the overlaps vanish: FIRE says so instead of chasing a residual
+  System sys(random_overlapping(100, 100, 0.7, 0.45, 11));
+  const FireResult r = fire_relax(sys);
+  EXPECT_FALSE(r.converged);
+  EXPECT_TRUE(r.unjammed);
+  EXPECT_LT(r.steps, 200000);
+}
+
 TEST(Fire, StopsAtMaxSteps) {
   System sys(random_overlapping(100, 100, 0.7, 0.70, 11));
   FireOptions fo;

@@ -3,6 +3,7 @@
 // perturbation measurement (compress, FIRE-relax, measure dP).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -186,4 +187,51 @@ TEST(LinearResponse, JammedPackingMatchesPaperPerturbation) {
   std::printf("paper perturbation (d nu = %.1e, FIRE 1e-10): K = %.6f, linear response %.6f (rel. diff %.2e)\n", dnu,
               Kfd, K.K, Kfd / K.K - 1);
   EXPECT_NEAR(Kfd / K.K - 1, 0, 0.02);
+}
+
+// Linear response against the paper's perturbation across nu, for the monodisperse reference
+// (N_B = 50, r_B = r_A) and a mixture (N_B = 1500, r_B/r_A = 0.32); run with
+// --gtest_also_run_disabled_tests. States: random positions at nu, FIRE to 1e-10, Newton polish.
+TEST(LinearResponse, DISABLED_AgainstPerturbationAcrossNu) {
+  using clock = std::chrono::steady_clock;
+  auto secs = [](clock::time_point a) { return std::chrono::duration<double>(clock::now() - a).count(); };
+  std::printf("N_B  r_B/r_A  nu    K_linear  K_pert(+-)  K_pert(+)  rel(+-)   rel(+)   t_lin[s] t_pert[s] non-rattlers\n");
+  for (int n_b : {50, 1500}) {
+    std::fflush(stdout);
+    const double ratio = std::cbrt(0.05 * 1000.0 / n_b);
+    for (double nu : {0.66, 0.69, 0.72, 0.75, 0.78, 0.82}) {
+      Snapshot s;
+      try {
+        s = jammed_packing(1000, n_b, ratio, nu, 31, 1e-10);
+      } catch (const std::exception& e) {
+        std::printf("%5d %6.3f %5.2f  -- %s\n", n_b, ratio, nu, e.what());
+        continue;
+      }
+      const double rA = reference_radius_A(s.radius, s.species);
+      auto t0 = clock::now();
+      const BulkModulus K = linear_bulk_modulus(s);
+      const double tl = secs(t0);
+      t0 = clock::now();
+      const double dnu = 1.5e-4;
+      double P[3];
+      int k = 0;
+      for (double d : {dnu, -dnu, 0.0}) {
+        System sys(s);
+        if (d != 0.0) {
+          const double f = std::cbrt(nu / (nu + d));
+          sys.scale_box({f, f, f});
+          FireOptions fo;
+          fo.residual_tol = 1e-10;
+          fire_relax(sys, fo);
+        }
+        sys.compute_forces();
+        P[k++] = sys.pressure();
+      }
+      const double tp = secs(t0);  // both relaxed perturbations (the one-sided K needs one)
+      const double sc = 2 * rA / s.material.stiffness * nu;
+      const double Kc = sc * (P[0] - P[1]) / (2 * dnu), K1 = sc * (P[0] - P[2]) / dnu;
+      std::printf("%5d %6.3f %5.2f %9.5f %10.5f %10.5f %9.1e %9.1e %8.3f %8.3f %6zu\n", n_b, ratio, nu, K.K, Kc, K1,
+                  Kc / K.K - 1, K1 / K.K - 1, tl, tp, K.particles);
+    }
+  }
 }
