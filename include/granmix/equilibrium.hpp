@@ -36,10 +36,13 @@ struct NewtonOptions {
   bool line_search = true;    ///< KIN_LINESEARCH (else KIN_NONE, plain Newton)
   /// Linear solver of the Newton steps: "klu" (sparse direct, analytic sparse Jacobian),
   /// "pcg" (matrix-free preconditioned conjugate gradient with analytic J v and a 3x3
-  /// block-Jacobi preconditioner; inexact Newton) or "auto" (klu up to auto_klu_max_unknowns
-  /// unknowns, pcg above: the direct factorisation of a 3D periodic packing fills in).
+  /// block-Jacobi preconditioner; inexact Newton) or "auto": klu up to auto_klu_max_unknowns
+  /// unknowns, else pcg (the direct factorisation of a 3D periodic packing fills in: at
+  /// N = 1050 klu takes ~2 s, pcg 0.05 s), and klu again if pcg fails and the system has at
+  /// most auto_klu_fallback_max_unknowns unknowns.
   std::string linear_solver = "auto";
-  long auto_klu_max_unknowns = 3000;
+  long auto_klu_max_unknowns = 1500;
+  long auto_klu_fallback_max_unknowns = 30000;
   int pcg_max_iterations = 20000;  ///< per linear solve
   double pcg_eta = 1e-4;           ///< relative accuracy of each PCG solve (KIN_ETACONSTANT)
   /// Fill-reducing ordering of KLU: "amd" (symmetric, the right one for a stiffness matrix)

@@ -315,9 +315,6 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   check(KINSetNumMaxIters(k.mem, opt.max_iterations), "KINSetNumMaxIters");
   check(KINSetMaxSetupCalls(k.mem, 1), "KINSetMaxSetupCalls");  // exact Newton: fresh Jacobian every iteration
 
-  // KINSOL's test covers the unpinned particles only; the pinned one carries minus the sum of
-  // their forces (~ sqrt(n) ftol after an inexact PCG solve). While the full residual is above
-  // ftol, KINSol is entered again from its result with a proportionally tighter tolerance.
   // Rounding floor of the residual: each bond force k (R - l) carries an error ~ eps_mach l,
   // i.e. eps_mach <l> / <delta> relative to <|f_c|> (5e-11 at delta/l = 4e-6, a packing near
   // jamming); an ftol below ~10x that cannot be met and only makes the line search fail.
@@ -327,6 +324,9 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   res.ftol_used = std::max(opt.ftol, 10.0 * std::numeric_limits<double>::epsilon() * mean_l / pb.delta);
   double fnormtol = res.ftol_used / std::sqrt(3.0);
   check(KINSetFuncNormTol(k.mem, fnormtol), "KINSetFuncNormTol");
+  // KINSOL's test covers the unpinned particles only; the pinned one carries minus the sum of
+  // their forces (~ sqrt(n) ftol after an inexact PCG solve). While the full residual is above
+  // ftol, KINSol is entered again from its result with a proportionally tighter tolerance.
   for (int attempt = 0;; ++attempt) {
     res.flag = KINSol(k.mem, k.y, opt.line_search ? KIN_LINESEARCH : KIN_NONE, k.uscale, k.fscale);
     long it = 0, fe = 0, li = 0;
@@ -364,6 +364,17 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
     res.message = "KINSOL stopped (" + res.flag_name + ") with residual " + std::to_string(res.residual_after) +
                   " above ftol " + std::to_string(res.ftol_used);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // auto: when PCG fails (e.g. an indefinite H far from equilibrium), retry with KLU
+  if (!res.converged && opt.linear_solver == "auto" && solver == "pcg" &&
+      dim <= sunindextype(opt.auto_klu_fallback_max_unknowns)) {
+    NewtonOptions o = opt;
+    o.linear_solver = "klu";
+    NewtonResult r2 = solve_force_balance(net, o);
+    r2.message = "pcg: " + res.flag_name + (res.message.empty() ? "" : " (" + res.message + ")") + "; retried with klu" +
+                 (r2.message.empty() ? "" : ": " + r2.message);
+    r2.seconds += res.seconds;
+    return r2;
+  }
   return res;
 }
 

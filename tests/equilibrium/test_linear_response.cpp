@@ -191,18 +191,20 @@ TEST(LinearResponse, JammedPackingMatchesPaperPerturbation) {
 
 // Linear response against the paper's perturbation across nu, for the monodisperse reference
 // (N_B = 50, r_B = r_A) and a mixture (N_B = 1500, r_B/r_A = 0.32); run with
-// --gtest_also_run_disabled_tests. States: random positions at nu, FIRE to 1e-10, Newton polish.
+// --gtest_also_run_disabled_tests. States: random positions at nu, FIRE to 1e-8, Newton polish
+// (FIRE cannot go much below 1e-9 near jamming: FireResult::precision_floor). Perturbation:
+// +-d nu = 1.5e-4, FIRE to 1e-9 (conv = both relaxations converged).
 TEST(LinearResponse, DISABLED_AgainstPerturbationAcrossNu) {
   using clock = std::chrono::steady_clock;
   auto secs = [](clock::time_point a) { return std::chrono::duration<double>(clock::now() - a).count(); };
-  std::printf("N_B  r_B/r_A  nu    K_linear  K_pert(+-)  K_pert(+)  rel(+-)   rel(+)   t_lin[s] t_pert[s] non-rattlers\n");
+  std::printf("N_B  r_B/r_A  nu    p_n      K_linear  K_pert(+-)  K_pert(+)  rel(+-)   rel(+)  conv t_lin[s] t_pert[s] N4\n");
   for (int n_b : {50, 1500}) {
-    std::fflush(stdout);
     const double ratio = std::cbrt(0.05 * 1000.0 / n_b);
     for (double nu : {0.66, 0.69, 0.72, 0.75, 0.78, 0.82}) {
+      std::fflush(stdout);
       Snapshot s;
       try {
-        s = jammed_packing(1000, n_b, ratio, nu, 31, 1e-10);
+        s = jammed_packing(1000, n_b, ratio, nu, 31, 1e-8);
       } catch (const std::exception& e) {
         std::printf("%5d %6.3f %5.2f  -- %s\n", n_b, ratio, nu, e.what());
         continue;
@@ -215,14 +217,16 @@ TEST(LinearResponse, DISABLED_AgainstPerturbationAcrossNu) {
       const double dnu = 1.5e-4;
       double P[3];
       int k = 0;
+      bool conv = true;
       for (double d : {dnu, -dnu, 0.0}) {
         System sys(s);
         if (d != 0.0) {
           const double f = std::cbrt(nu / (nu + d));
           sys.scale_box({f, f, f});
           FireOptions fo;
-          fo.residual_tol = 1e-10;
-          fire_relax(sys, fo);
+          fo.residual_tol = 1e-9;
+          fo.max_steps = 300000;
+          conv = fire_relax(sys, fo).converged && conv;
         }
         sys.compute_forces();
         P[k++] = sys.pressure();
@@ -230,8 +234,9 @@ TEST(LinearResponse, DISABLED_AgainstPerturbationAcrossNu) {
       const double tp = secs(t0);  // both relaxed perturbations (the one-sided K needs one)
       const double sc = 2 * rA / s.material.stiffness * nu;
       const double Kc = sc * (P[0] - P[1]) / (2 * dnu), K1 = sc * (P[0] - P[2]) / dnu;
-      std::printf("%5d %6.3f %5.2f %9.5f %10.5f %10.5f %9.1e %9.1e %8.3f %8.3f %6zu\n", n_b, ratio, nu, K.K, Kc, K1,
-                  Kc / K.K - 1, K1 / K.K - 1, tl, tp, K.particles);
+      std::printf("%5d %6.3f %5.2f %8.2e %9.5f %10.5f %10.5f %9.1e %9.1e %3d %8.3f %8.3f %6zu\n", n_b, ratio, nu,
+                  2 * rA * K.P / s.material.stiffness, K.K, Kc, K1, Kc / K.K - 1, K1 / K.K - 1, int(conv), tl, tp,
+                  K.particles);
     }
   }
 }
