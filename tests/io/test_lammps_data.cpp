@@ -182,3 +182,14 @@ TEST(LammpsData, CliImportMatchesTheReader) {
   }
   EXPECT_EQ(b.box.lengths().x, a.box.lengths().x);
 }
+
+TEST(LammpsData, VelocitiesMustMatchTheAtomIds) {
+  // A Velocities section that lists an id the Atoms section does not have (same count) is a
+  // broken file; accepting it would give atom 3 the velocity of "atom 4".
+  TempDir d;
+  const std::string p = d.file("vel.data");
+  std::ofstream(p) << "t\n\n3 atoms\n1 atom types\n\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n"
+                      "Atoms # sphere\n\n1 1 0.1 2000 0.1 0.1 0.1\n2 1 0.1 2000 0.5 0.5 0.5\n3 1 0.1 2000 0.8 0.2 0.5\n\n"
+                      "Velocities\n\n1 1 0 0 0 0 0\n2 2 0 0 0 0 0\n4 4 0 0 0 0 0\n";
+  EXPECT_NE(error_of(p), "") << "Velocities id 4 has no atom";
+}
