@@ -21,6 +21,7 @@
 #include "granmix/linear_response.hpp"
 #include "granmix/mixture.hpp"
 #include "granmix/protocol.hpp"
+#include "granmix/xdmf.hpp"
 #include "progress.hpp"
 
 namespace fs = std::filesystem;
@@ -140,7 +141,7 @@ struct Stages {
     FireOptions fo;
     fo.residual_tol = cfg.protocol.relax_force_tol;
     fo.max_steps = std::int64_t(cfg.protocol.relax_max_tc * tc_aa / d.dt());
-    fo.dt0 = d.dt();
+    fo.dt0 = 0.0;  // FIRE picks its own step (uniform masses in the minimisation)
     const FireResult fr = fire_relax(sys, fo);
     RelaxResult r;
     r.method = "fire";
@@ -369,7 +370,9 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     out.stage = "relaxed";
     for (auto& [k, v] : row.items())
       if (v.is_number()) out.attributes[k] = v.get<double>();
-    write_snapshot((fs::path(outdir) / ("state_" + tag + ".h5")).string(), out);
+    const std::string snap_path = (fs::path(outdir) / ("state_" + tag + ".h5")).string();
+    write_snapshot(snap_path, out);
+    write_xdmf(snap_path, out);  // so ParaView opens the snapshot
     write_text_atomically(row_path, row.dump(1));
     rows.push_back(row);
     lap("state_" + tag + "_s");
