@@ -395,6 +395,9 @@ PoreNetwork analyze_pores(const Snapshot& s, const PoreOptions& opt) {
     if (!(s.radius[i] > 0) || !std::isfinite(s.radius[i]))
       throw std::invalid_argument("pores: radius must be finite and > 0");
     r_max = std::max(r_max, s.radius[i]);
+    const Vec3& p = s.position[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw std::invalid_argument("pores: position must be finite");
   }
   if (r_max >= Lmin / 4) {
     std::ostringstream m;
