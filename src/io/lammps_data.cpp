@@ -94,8 +94,12 @@ Snapshot read_lammps_data(const std::string& path) {
     else if (a.rho != rho) fail(path, 0, "atoms have different densities (granmix uses one material)");
   }
   if (!vel.empty()) {
-    if (vel.size() != atoms.size()) fail(path, 0, "Velocities section does not list every atom");
-    for (const auto& [id, v] : vel) s.velocity.push_back(v);
+    for (const auto& [id, a] : atoms) {
+      auto it = vel.find(id);
+      if (it == vel.end()) fail(path, 0, "Velocities section has no line for atom id " + std::to_string(id));
+      s.velocity.push_back(it->second);
+    }
+    if (vel.size() != atoms.size()) fail(path, 0, "Velocities section lists ids that are not atoms");
   }
   if (rho > 0) s.material.density = rho;
   try {
