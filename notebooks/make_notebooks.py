@@ -575,6 +575,7 @@ if results:
             ax.axvline(v, color="gray", ls=":", lw=1)
             ax.text(v, 0.98, name, rotation=90, va="top", ha="right", fontsize=7, color="gray", transform=ax.get_xaxis_transform())
         ax.set_xlabel("radius / $r_A$"); ax.set_ylabel("probability density"); ax.set_title(t)
+    axs[0].plot([], [], color="r", lw=0.6, label="$r_B/r_A$ of the mixtures")
     axs[0].legend(fontsize=7)
     fig.tight_layout()
     nb.save(fig, "pores_histograms")
