@@ -22,6 +22,7 @@ SETTINGS = {
     "mass_scaling": ("mass", ["1", "10", "100"], "1", "1"),
     "strain_rate_tc": ("rate", ["2e-4", "1e-4", "5e-5"], "1e-4", "5e-5"),
     "skin": ("skin", ["0.1", "0.4", "1.0"], "0.4", "0.4"),
+    "seed": ("seed", ["1", "2", "3"], "1", "1"),
 }
 SYSTEMS = {"mix": 320, "mono": 8}
 
@@ -56,7 +57,7 @@ def main():
     out, missing = [], []
     for sysname in SYSTEMS:
         for setting, (key, values, default, ref) in SETTINGS.items():
-            if setting == "mass_scaling" and sysname == "mono":
+            if setting in ("mass_scaling", "seed") and sysname == "mono":
                 continue
             def run_dir(v):
                 return os.path.join(a.runs, f"{sysname}_default" if v == default else f"{sysname}_{key}_{v}")
@@ -100,6 +101,37 @@ def main():
               f"{fmt(r['rel_nu_c'])} | {r['wall_s']} | {r['speedup'] or '-'} |")
     if missing:
         print("\nnot run: " + ", ".join(missing))
+    stability(a)
+
+
+def stability(a):
+    """dt_fraction beyond the study's range (runs <sys>_dt_*, <sys>_dtmax_*): completed or the
+    InstabilityError message of the log; written next to the CSV as stability.csv."""
+    rows = []
+    for name in sorted(os.listdir(a.runs)) if os.path.isdir(a.runs) else []:
+        if not name.endswith(".toml") or ("_dt_" not in name and "_dtmax_" not in name):
+            continue
+        base = name[:-5]
+        sysname, kind, v = base.split("_", 2)
+        frac = 1.0 / float(v) if kind == "dt" else float(v)
+        r = load(os.path.join(a.runs, base))
+        log = os.path.join(a.runs, base + ".log")
+        msg = ""
+        if r is None and os.path.isfile(log):
+            msg = " ".join(l.strip() for l in open(log) if "unstable" in l or "rror" in l)[:400]
+        rows.append({"system": sysname, "dt_fraction": f"{frac:.4g}",
+                     "completed": int(r is not None), "wall_s": f"{r[1]:.2f}" if r else "",
+                     "message": msg if r is None else ""})
+    rows.sort(key=lambda x: (x["system"], float(x["dt_fraction"])))
+    path = os.path.join(os.path.dirname(a.csv) or ".", "stability.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["system", "dt_fraction", "completed", "wall_s", "message"])
+        w.writeheader()
+        w.writerows(rows)
+    print("\n| system | dt / min t_c | completed | wall (s) | message |\n|---|---|---|---|---|")
+    for x in rows:
+        print(f"| {x['system']} | {x['dt_fraction']} | {'yes' if x['completed'] else 'no'} | "
+              f"{x['wall_s'] or '-'} | {x['message'] or '-'} |")
 
 
 if __name__ == "__main__":

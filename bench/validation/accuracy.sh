@@ -8,6 +8,8 @@
 #   mass_scaling    1 10 100 (mixture)     (reference 1)
 #   strain_rate_tc  2e-4 1e-4 5e-5         (reference 5e-5)
 #   skin            0.1 0.4 1.0            (reference 0.4)
+#   seed            1 2 3 (mixture, defaults): the packing-to-packing scatter the above compare with
+#   dtmax: dt_fraction 0.2 0.3 0.4 0.5 (mixture): where the protocol stops with InstabilityError
 # Runs go to runs/accuracy/<name>/ and are resumable (a run whose states.csv exists is skipped);
 # runs at the default value of a setting are one shared run (<sys>_default).
 # Then scripts/accuracy_report.py writes docs/data/accuracy/accuracy.csv and prints the table.
@@ -17,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 BIN=${BIN:-build/release/granmix}
 OUT=${OUT:-runs/accuracy}
-STUDIES=${STUDIES:-"dt mass rate tol skin"}
+STUDIES=${STUDIES:-"dt mass rate tol skin dtmax seed"}
 SYSTEMS=${SYSTEMS:-"mix mono"}
 mkdir -p "$OUT"
 
@@ -34,10 +36,12 @@ run() {
     echo "n_a = 150"
     echo "n_b = $(nb_of "$sys")"
     echo "phi = 0.05"
-    echo "seed = 1"
+    local seed=1 kv
+    for kv in "$@"; do [[ $kv == seed* ]] && seed=${kv#seed = }; done
+    echo "seed = $seed"
     echo "[protocol]"
     echo "nu_states = [0.72, 0.80]"
-    for kv in "$@"; do echo "$kv"; done
+    for kv in "$@"; do [[ $kv == seed* ]] || echo "$kv"; done
   } > "$dir.toml"
   echo "run $name: $*"
   local t0=$SECONDS
@@ -56,6 +60,11 @@ for sys in $SYSTEMS; do
       rate) for v in 2e-4 5e-5; do run "${sys}_rate_$v" "$sys" "strain_rate_tc = $v"; done ;;
       tol)  for v in 1e-4 1e-8; do run "${sys}_tol_$v" "$sys" "relax_force_tol = $v"; done ;;
       skin) for v in 0.1 1.0; do run "${sys}_skin_$v" "$sys" "skin = $v"; done ;;
+      seed) [[ $sys == mix ]] && for v in 2 3; do run "${sys}_seed_$v" "$sys" "seed = $v"; done ;;
+      dtmax) [[ $sys == mix ]] && for v in 0.2 0.3 0.4 0.5; do
+               # an unstable run leaves no states.csv: it is recorded by its log, not rerun
+               [[ -f "$OUT/${sys}_dtmax_$v.log" ]] && grep -q "unstable" "$OUT/${sys}_dtmax_$v.log" && continue
+               run "${sys}_dtmax_$v" "$sys" "dt_fraction = $v"; done ;;
     esac
   done
 done
