@@ -9,7 +9,8 @@
 #   strain_rate_tc  2e-4 1e-4 5e-5         (reference 5e-5)
 #   skin            0.1 0.4 1.0            (reference 0.4)
 #   seed            1 2 3 (mixture, defaults): the packing-to-packing scatter the above compare with
-#   dtmax: dt_fraction 0.2 0.3 0.4 0.5 (mixture): where the protocol stops with InstabilityError
+#   dtmax: dt_fraction 0.15 0.2 (mixture; the config refuses dt_fraction > 0.2; beyond that see
+#          Extremes.StabilityLimitOfTheDriver in tests/protocol/test_extremes.cpp)
 # Runs go to runs/accuracy/<name>/ and are resumable (a run whose states.csv exists is skipped);
 # runs at the default value of a setting are one shared run (<sys>_default).
 # Then scripts/accuracy_report.py writes docs/data/accuracy/accuracy.csv and prints the table.
@@ -61,7 +62,7 @@ for sys in $SYSTEMS; do
       tol)  for v in 1e-4 1e-8; do run "${sys}_tol_$v" "$sys" "relax_force_tol = $v"; done ;;
       skin) for v in 0.1 1.0; do run "${sys}_skin_$v" "$sys" "skin = $v"; done ;;
       seed) [[ $sys == mix ]] && for v in 2 3; do run "${sys}_seed_$v" "$sys" "seed = $v"; done ;;
-      dtmax) [[ $sys == mix ]] && for v in 0.2 0.3 0.4 0.5; do
+      dtmax) [[ $sys == mix ]] && for v in 0.15 0.2; do
                # an unstable run leaves no states.csv: it is recorded by its log, not rerun
                [[ -f "$OUT/${sys}_dtmax_$v.log" ]] && grep -q "unstable" "$OUT/${sys}_dtmax_$v.log" && continue
                run "${sys}_dtmax_$v" "$sys" "dt_fraction = $v"; done ;;

@@ -60,7 +60,7 @@ TEST(Extremes, RadiusRatio005CompressedToNu090) {
 namespace {
 // A dense packing (nu = 0.82) of a small mixture, relaxed, then given random-ish velocities by
 // a short undamped run after a small compression step.
-System dense_packing() {
+System dense_packing(double nu = 0.82) {
   MixtureConfig m;
   m.n_a = 60;
   m.n_b = 20;  // r_B/r_A = 0.53
@@ -68,7 +68,7 @@ System dense_packing() {
   System sys(make_random_gas(m, Material{}, 0.3, 0.05));
   const double tc = sys.material.contact_duration(1.5e-3, 1.5e-3);
   Driver d(sys, sys.default_time_step(), 10 * tc);
-  d.deform_to(0.82, 5e-2 / tc, "compress");
+  d.deform_to(nu, 5e-2 / tc, "compress");
   return sys;
 }
 }  // namespace
@@ -115,4 +115,35 @@ TEST(Extremes, TimeStepBeyondTheLimitThrowsNamingDtWithALastGoodSnapshot) {
       ASSERT_TRUE(std::isfinite(e.last_good.velocity[i].x));
     }
   }
+}
+
+TEST(Extremes, StabilityLimitOfTheDriver) {
+  // dt / min t_c scanned on a FIRE-relaxed packing at nu = 0.80 with the paper's damping,
+  // 3000 steps each: round-off grows exponentially once dt exceeds the limit of the fastest
+  // mode (docs/accuracy.md). A harmonic pair is stable up to dt = 2/omega = (2/pi) t_c = 0.64 t_c.
+  System relaxed = dense_packing(0.80);
+  fire_relax(relaxed);
+  std::printf("relaxed: max overlap / r_min = %.3f\n", relaxed.stats().max_overlap_ratio);
+  const Snapshot start = relaxed.snapshot();
+  double largest_stable = 0.0;
+  for (double f : {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, 1.5}) {
+    System sys(start);
+    const double dt = f * sys.min_contact_duration();
+    Driver d(sys, dt, 10 * dt);
+    bool stable = true;
+    try {
+      d.run(3000 * dt, "scan");
+    } catch (const InstabilityError& e) {
+      stable = false;
+      EXPECT_LT(e.suggested_dt, dt);
+      if (f <= 0.2) std::printf("  %s\n", e.what());
+    }
+    std::printf("dt = %.2f t_c: %s\n", f, stable ? "stable" : "InstabilityError");
+    if (stable && std::abs(largest_stable - (f - 0.1)) < 1e-9) largest_stable = f;  // contiguous from below
+    if (stable && f <= 0.2) continue;
+    if (f <= 0.2) ADD_FAILURE() << "unstable at dt = " << f << " t_c";
+  }
+  EXPECT_GE(largest_stable, 0.2);
+  EXPECT_LT(largest_stable, 1.5);
+  std::printf("largest stable dt (scan, contiguous) = %.1f t_c\n", largest_stable);
 }
