@@ -36,6 +36,12 @@ class NeighborList {
   Detector& detector() { return *det_; }
   std::size_t memory_bytes() const;
   void invalidate() { built_ = false; }
+  /// A stepper may report, before each update(), an upper bound (m) on how far any particle
+  /// moved (peculiar motion) since the previous update. While the bounds summed since the last
+  /// build stay below half the skin budget, update() skips its O(N) displacement check. An
+  /// update() without a report since the previous one disables the shortcut until the next
+  /// build, so a stepper that reports nothing is always checked in full.
+  void report_motion_bound(double d) { pending_bound_ = d; have_pending_ = true; }
 
  private:
   std::unique_ptr<Detector> det_;
@@ -47,6 +53,9 @@ class NeighborList {
   std::vector<Vec3> x0_;
   Vec3 L0_;
   double max_cut_ = 0.0;
+  double motion_sum_ = 0.0;   // sum of reported bounds since the last build (inf = unknown)
+  double pending_bound_ = 0.0;
+  bool have_pending_ = false;
 };
 
 }  // namespace granmix

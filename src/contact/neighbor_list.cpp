@@ -13,11 +13,14 @@ std::size_t NeighborList::memory_bytes() const {
 
 bool NeighborList::update(const Box& box, Particles& p, bool force) {
   const Vec3& L = box.lengths();
+  motion_sum_ = have_pending_ ? motion_sum_ + pending_bound_ : INFINITY;
+  have_pending_ = false;
   if (built_ && !force && skin_ > 0) {
     // Affine part: a pair at distance <= max_cut_ moves closer by at most max_cut_ (1 - L/L0).
     double shrink = 0.0;
     for (int k = 0; k < 3; ++k) shrink = std::max(shrink, 1.0 - L[k] / L0_[k]);
     const double budget = skin_ - max_cut_ * std::max(0.0, shrink);
+    if (budget > 0 && 2.0 * motion_sum_ < budget) return false;  // no particle can have moved enough
     if (budget > 0) {
       const Vec3 s{L.x / L0_.x, L.y / L0_.y, L.z / L0_.z};
       const double lim2 = 0.25 * budget * budget;
@@ -45,6 +48,7 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
   L0_ = L;
   max_cut_ = 2.0 * (p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0) + skin_;
   built_ = true;
+  motion_sum_ = 0.0;
   ++rebuilds_;
   return true;
 }

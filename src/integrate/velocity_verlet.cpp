@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -32,15 +33,20 @@ void VelocityVerlet::step(System& sys, double dt) {
   const double* im = p.inv_mass.data();
   Vec3* vh = vhalf_.data();
   const double h = 0.5 * dt;
+  double vmax2 = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 kick = (h * im[i]) * f[i];
     const Vec3 vhi = v[i] + kick;
+    vmax2 = std::max(vmax2, norm2(vhi));
     Vec3 xi = x[i] + dt * vhi;
     if (deform) xi = cmul(xi, s);  // affine remap (positions are wrapped at list rebuilds)
     x[i] = xi;
     vh[i] = vhi;
     v[i] = vhi + kick;  // predicted v(t+dt) for the dashpot and background damping
   }
+  // every particle moved by dt |v_half| (peculiar; the affine part the list handles itself):
+  // tell the list, so it can skip its displacement check while that cannot matter
+  sys.neighbor_list().report_motion_bound(dt * std::sqrt(vmax2) * (deform ? std::max({s.x, s.y, s.z}) : 1.0));
   sys.compute_forces();
   for (std::size_t i = 0; i < n; ++i) v[i] = vh[i] + (h * im[i]) * f[i];
   sys.time += dt;
