@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Builds the tables of docs/validation.md from committed sweep results.
 
-usage: /usr/bin/python3 scripts/validation_report.py STATES.csv [STATES2.csv ...] > report.md
+usage: /usr/bin/python3 scripts/validation_report.py STATES.csv|SWEEP_DIR [...] > report.md
 
 Each table puts the paper's value (or claim) beside ours and the difference. The paper gives
 most results as figures; where it states a number in the text (nu_c^0 = 0.646, nu_c^1 = 0.682,
@@ -14,9 +14,22 @@ import sys
 from collections import defaultdict
 
 
-def rows_of(paths):
+def expand(paths):
+    """A sweep directory stands for the states.csv of each of its finished runs."""
+    import glob
+    import os
     out = []
     for p in paths:
+        if os.path.isdir(p):
+            out += sorted(glob.glob(os.path.join(p, "runs", "*", "states.csv")))
+        else:
+            out.append(p)
+    return out
+
+
+def rows_of(paths):
+    out = []
+    for p in expand(paths):
         with open(p) as f:
             for r in csv.DictReader(f):
                 d = {}
