@@ -38,11 +38,11 @@ std::string self_exe() {
 
 void print_table(const std::vector<nlohmann::json>& rows) {
   std::printf("%8s %6s %6s %6s %7s %7s %8s %9s %9s %7s\n", "N_B", "seed", "r_B/r_A", "nu", "C*", "nu*", "p", "K",
-              "K_beta1", "nu_c");
+              "Kl_beta1", "nu_c");
   for (const auto& r : rows) {
     auto g = [&](const char* k) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : NAN; };
     std::printf("%8.0f %6.0f %6.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %7.4f\n", g("N_B_total"), g("seed"),
-                g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1"), g("nu_c"));
+                g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1_linear"), g("nu_c"));
   }
 }
 

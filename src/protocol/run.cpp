@@ -354,6 +354,14 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       }();
       StateResult lim = relax_and_measure(st, f, nu_a, P.dnu * nu_a / nu, tag + " A only");
       row["K_beta1"] = lim.row["K"];
+      // the A-only packing sits closer to jamming (nu / 1.05): the finite perturbation can
+      // rearrange it, so the linear-response K of the same relaxed state is given beside it
+      try {
+        const BulkModulus lk = linear_bulk_modulus(lim.relaxed);
+        row["K_beta1_linear"] = lk.ok ? lk.K : NAN;
+      } catch (const std::exception&) {
+        row["K_beta1_linear"] = NAN;
+      }
       row["nu_beta1"] = nu_a;
       row["C_star_beta1"] = lim.row["C_star"];
       row["p_beta1"] = lim.row["p"];
