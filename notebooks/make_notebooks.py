@@ -645,6 +645,59 @@ for t in tables:
         nb.save(fig, "bench_" + Path(t).stem)
         plt.show()'''),
 
+    fig("""## Accuracy study: each numerical setting against its reference (docs/data/accuracy/)
+**paper:** dt = t_c/50; isotropic loading at a small strain rate (quasi-static); relaxation
+until the kinetic energy is almost zero; no mass scaling. These are the paper's choices, not
+studied there. Here (docs/accuracy.md): the relative change of K, p and C* when one setting is
+varied from its reference (mixture `mix` solid, monodisperse `mono` open; nu = 0.72 and 0.80),
+and the speed-up it buys; stability.csv: which time steps complete.""", '''\
+acc = nb.REPO / "docs" / "data" / "accuracy" / "accuracy.csv"
+if not acc.exists():
+    print("no docs/data/accuracy/accuracy.csv: run the accuracy study of docs/accuracy.md "
+          "(scripts/accuracy_report.py --csv docs/data/accuracy/accuracy.csv)")
+else:
+    A = nb.read_csv(acc)
+    settings = [x for x in dict.fromkeys(A["setting"].tolist())]
+    ncol = 3
+    nrow = int(math.ceil(len(settings) / ncol))
+    fig, axs = plt.subplots(nrow, ncol, figsize=(13, 3.2 * nrow), squeeze=False)
+    for ax, st in zip(axs.flat, settings):
+        for system, mfc in (("mix", None), ("mono", "none")):
+            for col, c in (("rel_K", "C0"), ("rel_p", "C1"), ("rel_C_star", "C2")):
+                for nu, mk in ((0.72, "o"), (0.8, "s")):
+                    m = (A["setting"] == st) & (A["system"] == system) & np.isclose(A["nu"], nu) & (A["value"] != A["reference"])
+                    if m.any():
+                        o = np.argsort(A["value"][m])
+                        ax.plot(A["value"][m][o], np.abs(A[col][m][o]), marker=mk, color=c, mfc=mfc or c, ms=4, lw=0.8,
+                                label=f"|{col}| {system} $\\\\nu$={nu}" if st == settings[0] else None)
+        ref = A["reference"][A["setting"] == st][0]
+        ax.set_title(f"{st} (reference {ref:g}; its own value not shown)", fontsize=8)
+        v = A["value"][A["setting"] == st]
+        if st != "seed" and np.nanmin(v) > 0 and np.nanmax(v) / np.nanmin(v) > 3:
+            ax.set_xscale("log")
+        ax.set_xticks(np.unique(v))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_yscale("log"); ax.set_ylabel("relative change")
+    for ax in list(axs.flat)[len(settings):]:
+        ax.axis("off")
+    axs[0, 0].legend(fontsize=5, ncol=2)
+    fig.tight_layout()
+    nb.save(fig, "accuracy_settings")
+    plt.show()
+    for st in settings:
+        m = (A["setting"] == st) & (A["value"] != A["reference"])
+        if m.any():
+            k = np.argmax(np.abs(A["rel_K"][m]))
+            nb.note(f"{st}: max |rel K| {abs(A['rel_K'][m][k]):.3g} ({A['system'][m][k]}, value {A['value'][m][k]:g}), "
+                    f"speed-up up to {np.nanmax(A['speedup'][m]):.3g}")
+    stab = acc.parent / "stability.csv"
+    if stab.exists():
+        T = nb.read_csv(stab)
+        for i in range(len(T["system"])):
+            nb.note(f"stability: {T['system'][i]} dt_fraction {T['dt_fraction'][i]:g}: "
+                    f"{'completed' if T['completed'][i] == 1 else 'failed'} in {T['wall_s'][i]:g} s {T['message'][i] if isinstance(T['message'][i], str) else ''}")'''),
+
     fig("""## Seed-to-seed scatter of the sweep
 **paper:** one sample per mixture (N_A = 1000); no error bars are given. Our sweeps run up to two
 seeds per mixture: the relative standard deviation between seeds is the statistical accuracy of a
