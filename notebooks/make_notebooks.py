@@ -54,6 +54,8 @@ def build(name, title, body, figures):
     cells = [intro(title, body), new_code_cell(SETUP)]
     for f in figures:
         cells += f
+    for i, c in enumerate(cells):            # stable ids: regenerating changes only what changed
+        c["id"] = f"{name.split('_')[0]}-{i:02d}"
     nbk.cells = cells
     nbformat.validate(nbk)
     nbformat.write(nbk, HERE / name)
