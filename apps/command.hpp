@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "granmix/atomic_file.hpp"  // write_file_atomically for the commands
+
 namespace granmix::cli {
 
 /// setup() adds the sub-command's options and returns the function that runs it.
@@ -23,8 +25,5 @@ struct Register {
     registry().push_back({std::move(name), std::move(help), std::move(setup), order});
   }
 };
-
-/// Writes text to `path` through a temporary file renamed into place.
-void write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace granmix::cli

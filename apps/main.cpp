@@ -1,10 +1,6 @@
 // granmix command line: see contracts.md for the commands other tools rely on.
 #include <algorithm>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <unistd.h>
 
 #include "command.hpp"
 
@@ -13,21 +9,6 @@ namespace granmix::cli {
 std::vector<CommandSpec>& registry() {
   static std::vector<CommandSpec> r;
   return r;
-}
-
-void write_file_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write " + path);
-    out << text;
-    out.close();
-    if (!out) {
-      std::filesystem::remove(tmp);
-      throw std::runtime_error("cannot write " + path);
-    }
-  }
-  std::filesystem::rename(tmp, path);
 }
 
 }  // namespace granmix::cli

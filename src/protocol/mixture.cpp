@@ -79,7 +79,7 @@ Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_
   // velocities: Gaussian, zero mean momentum, rms speed `speed`
   std::normal_distribution<double> G(0.0, 1.0);
   s.velocity.resize(n);
-  Vec3 p_tot{}, m_tot{};
+  Vec3 p_tot{};
   double msum = 0;
   for (std::size_t i = 0; i < n; ++i) {
     s.velocity[i] = {G(rng), G(rng), G(rng)};
@@ -87,7 +87,6 @@ Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_
     p_tot += mi * s.velocity[i];
     msum += mi;
   }
-  (void)m_tot;
   const Vec3 vcm = p_tot / msum;
   double v2 = 0;
   for (auto& v : s.velocity) { v -= vcm; v2 += norm2(v); }

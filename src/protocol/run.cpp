@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "granmix/analysis.hpp"
+#include "granmix/atomic_file.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/mixture.hpp"
@@ -29,16 +30,6 @@ using nlohmann::json;
 
 namespace granmix {
 namespace {
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + path);
-  }
-  fs::rename(tmp, path);
-}
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path);
@@ -236,7 +227,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       throw std::runtime_error("output directory " + outdir +
                                " holds a run with a different configuration: use another --out or delete it");
   } else {
-    write_text_atomically(cfg_path, cfg_text);
+    write_file_atomically(cfg_path, cfg_text);
   }
   const auto& P = cfg.protocol;
   const auto& M = cfg.mixture;
@@ -298,8 +289,8 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     lap("load_unload_s");
     const auto [nu_c, nu_c_fit] = jam;
     unloaded = {{"nu_c", nu_c}, {"nu_c_fit", nu_c_fit}, {"steps", d.steps()}, {"dt", d.dt()}};
-    write_text_atomically((fs::path(outdir) / "pv.csv").string(), pv.csv());
-    write_text_atomically(unloaded_path, unloaded.dump(1));
+    write_file_atomically((fs::path(outdir) / "pv.csv").string(), pv.csv());
+    write_file_atomically(unloaded_path, unloaded.dump(1));
   }
   pv.rows.clear();
   st.observers = {&progress};  // relaxations are not part of the p-V curve
@@ -381,7 +372,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     const std::string snap_path = (fs::path(outdir) / ("state_" + tag + ".h5")).string();
     write_snapshot(snap_path, out);
     write_xdmf(snap_path, out);  // so ParaView opens the snapshot
-    write_text_atomically(row_path, row.dump(1));
+    write_file_atomically(row_path, row.dump(1));
     rows.push_back(row);
     lap("state_" + tag + "_s");
   }
@@ -395,7 +386,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
             {"unloading", unloaded},
             {"timings_s", timings},
             {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
-  write_text_atomically((fs::path(outdir) / "run.json").string(), info.dump(1));
+  write_file_atomically((fs::path(outdir) / "run.json").string(), info.dump(1));
   return rows;
 }
 
@@ -426,7 +417,7 @@ void write_rows_csv(const std::string& path, const std::vector<json>& rows, cons
     }
     o << '\n';
   }
-  write_text_atomically(path, o.str());
+  write_file_atomically(path, o.str());
 }
 
 std::vector<json> read_rows_csv(const std::string& path) {
