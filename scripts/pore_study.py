@@ -252,7 +252,7 @@ def tables(a, base):
     """Per-state rows, base-skeleton rows per nu, K-maximum rows per nu, access curves."""
     A = defaultdict(lambda: defaultdict(list))
     for c in a:
-        A[c["state"]["nu_nominal"]][c["state"]["N_B_total"]].append(c)
+        A[c["state"]["nu_nominal"]][int(c["state"]["N_B_total"])].append(c)
     B = defaultdict(list)
     for c in base:
         B[c["state"]["nu_nominal"]].append(c)
@@ -282,7 +282,7 @@ def tables(a, base):
                 sr = s["size_ratio"]
                 own = access(c, sr)
                 bas = [access(cb, sr) for cb in B.get(nu, [])]
-                r = {"n_b": n_b, "seed": s["seed"], "nu": nu, "size_ratio": sr, "K": s["K"],
+                r = {"n_b": n_b, "seed": int(s["seed"]), "nu": nu, "size_ratio": sr, "K": s["K"],
                      "K_linear": s["K_linear"] if s.get("K_linear") is not None else math.nan,
                      "nu_c": s["nu_c"], "fines_active": s["N_B"] / s["N_B_total"],
                      "bodies_per_A": len(c["bodies"]) / s["N_A_total"],
@@ -315,7 +315,7 @@ def tables(a, base):
         r_meas = math.exp(pk["x_refined"]) if pk["reached"] else srs[i]
         nu_c_mix = mean([c["state"]["nu_c"] for c in A[nu][nbs[i]]])
         per_seed = []
-        for seed in sorted({c["state"]["seed"] for n in nbs for c in A[nu][n]}):
+        for seed in sorted({int(c["state"]["seed"]) for n in nbs for c in A[nu][n]}):
             pts = [(math.log(A[nu][n][0]["state"]["size_ratio"]), c["state"]["K"])
                    for n in nbs for c in A[nu][n] if c["state"]["seed"] == seed]
             ps_ = peak([x for x, _ in pts], [y for _, y in pts])
@@ -612,7 +612,7 @@ def report(args, a, base):
 # ------------------------------------------------------------------------------------ collect
 def collect(args):
     """Analyses (or loads from the cache) every finished state. Returns (A caches, base caches)."""
-    states = find_states(args.runs)
+    states = find_states(args.runs, args.settle)
     a, base = [], []
     for i, (h5, js) in enumerate(states):
         with open(js) as f:
@@ -635,6 +635,8 @@ def main():
     ap.add_argument("--data", default="docs/data/pores")
     ap.add_argument("--figures", default="docs/figures")
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--settle", type=float, default=60,
+                    help="skip states whose files changed in the last SETTLE s (still being written)")
     ap.add_argument("--doc", help="markdown file whose <!-- pore_study:NAME --> blocks get the tables")
     args = ap.parse_args()
     a, base = collect(args)
