@@ -41,6 +41,7 @@ R8 = math.sqrt(3) - 1       # cubic hole
 R_P = (R8 + R6) / 2         # the paper's typical pore size, 0.478 r_A
 LATTICE = {"$r_3$": R3, "$r_6$": R6, "$r_4$": R4, "$r_8$": R8}
 QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
+DIST_BIN, DIST_MAX = 0.025, 1.5  # bins (r / r_A) of the committed distributions
 
 
 # ------------------------------------------------------------------------------------ analysis
@@ -341,6 +342,21 @@ def tables(a, base):
             "rank_in_base_throats": radius_quantile_inverse(bt, r_meas),
         })
 
+    dist_rows = []
+    edges = [k * DIST_BIN for k in range(int(round(DIST_MAX / DIST_BIN)) + 1)]
+    for c in sorted(a + base, key=lambda c: (c["state"]["nu_nominal"], int(c["state"]["N_B_total"]),
+                                             int(c["state"]["seed"]), c["key"]["species"])):
+        s = c["state"]
+        cdf = [access(c, e)["touch_vol"] for e in edges]
+        for kind, xs in (("body", c["bodies"]), ("throat", c["throats"])):
+            for lo, hi, v0, v1 in zip(edges, edges[1:], cdf, cdf[1:]):
+                n = (bisect.bisect_left(xs, hi) - bisect.bisect_left(xs, lo)) / len(xs)
+                v = v1 - v0 if kind == "body" else math.nan
+                if n > 0 or (kind == "body" and v > 0):
+                    dist_rows.append({"skeleton": c["key"]["species"], "n_b": int(s["N_B_total"]),
+                                      "seed": int(s["seed"]), "nu": s["nu_nominal"], "kind": kind,
+                                      "r_lo": lo, "r_hi": hi, "number": n, "volume": v})
+
     grid = [0.08 * (1 / 0.08) ** (k / 39) for k in range(40)]
     curve_rows = []
     for nu in sorted(B):
@@ -349,7 +365,7 @@ def tables(a, base):
             curve_rows.append({"nu": nu, "r_over_rA": r, "touch": mean([x["touch"] for x in acc]),
                                "touch_vol": mean([x["touch_vol"] for x in acc]),
                                "pass": mean([x["pass"] for x in acc])})
-    return state_rows, base_rows, kmax_rows, curve_rows
+    return state_rows, base_rows, kmax_rows, curve_rows, dist_rows
 
 
 # ------------------------------------------------------------------------------------ report
@@ -594,7 +610,8 @@ def update_doc(path, md):
 
 
 def report(args, a, base):
-    state_rows, base_rows, kmax_rows, curve_rows = tables(a, base)
+    state_rows, base_rows, kmax_rows, curve_rows, dist_rows = tables(a, base)
+    write_csv(os.path.join(args.data, "distributions.csv"), dist_rows, list(dist_rows[0]))
     write_csv(os.path.join(args.data, "states.csv"), state_rows, list(state_rows[0]))
     write_csv(os.path.join(args.data, "base.csv"), base_rows, list(base_rows[0]))
     write_csv(os.path.join(args.data, "kmax.csv"), kmax_rows, list(kmax_rows[0]))

@@ -165,6 +165,16 @@ class EndToEnd(unittest.TestCase):
                 self.assertEqual(float(r["touch"]), 1.0)
                 self.assertEqual(float(r["pass"]), 0.0)
         self.assertEqual(len(self.table("base.csv")), 2)       # the monodisperse run, two nu
+        sums = {}
+        for r in self.table("distributions.csv"):
+            k = (r["skeleton"], r["n_b"], r["nu"], r["kind"])
+            n, v = sums.get(k, (0.0, 0.0))
+            sums[k] = (n + float(r["number"]), v + (float(r["volume"]) if r["volume"] else 0.0))
+        self.assertEqual(len(sums), 2 * (self.n + 2))           # bodies, throats of A and of all
+        for k, (n, v) in sums.items():
+            self.assertAlmostEqual(n, 1.0, delta=1e-3, msg=k)
+            if k[3] == "body":
+                self.assertAlmostEqual(v, 1.0, delta=1e-3, msg=k)
         kmax = self.table("kmax.csv")
         self.assertEqual([round(float(r["nu"]), 2) for r in kmax], [0.69, 0.82])
         for r in kmax:
