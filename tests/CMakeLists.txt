@@ -25,6 +25,13 @@ granmix_test(protocol)
 granmix_test(apps)
 if(TARGET granmix_pores)
   granmix_test(pores granmix_pores)
+  # scripts/pore_study.py: its helpers, and the study end to end on notebooks/data
+  find_program(GRANMIX_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(GRANMIX_PYTHON3)
+    add_test(NAME pore_study COMMAND ${GRANMIX_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_pore_study.py)
+    set_tests_properties(pore_study PROPERTIES TIMEOUT 300
+                         ENVIRONMENT "GRANMIX_EXE=$<TARGET_FILE:granmix>")
+  endif()
 endif()
 if(TARGET granmix_sundials)
   granmix_test(equilibrium granmix_sundials)
