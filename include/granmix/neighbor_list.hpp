@@ -1,6 +1,7 @@
 // Verlet (skin) neighbour list on top of any detector.
 #pragma once
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "granmix/detector.hpp"
@@ -15,8 +16,15 @@ namespace granmix {
 ///
 /// Positions are wrapped into the box only when the list is rebuilt; in between they may leave
 /// [0, L) by up to half the skin. A caller that wraps a position itself makes it jump by a box
-/// edge, which the displacement check sees: the list is then rebuilt, never used stale. Each pair stores the periodic image it was found in (code
-/// 0..26, see image_shift), so the force loop needs no minimum-image rounding.
+/// edge, which the displacement check sees: the list is then rebuilt, never used stale. Each
+/// pair stores the periodic image it was found in (code 0..26, see image_shift), so the force
+/// loop needs no minimum-image rounding.
+///
+/// Pairs are grouped by an owner particle (compressed sparse rows): the pairs owned by i are
+/// pairs()[k], k in [offsets()[i], offsets()[i+1]), each with pairs()[k].i == i; the owner is
+/// the larger particle of the pair (the smaller index among equal radii), so a coarse particle
+/// owns its pairs with the fines. The force loop keeps the force on the owner in registers and
+/// stores only the force on j per pair; rows() lists the owners with at least one pair.
 class NeighborList {
  public:
   NeighborList(std::unique_ptr<Detector> det, double skin);
@@ -26,6 +34,10 @@ class NeighborList {
   const std::vector<Pair>& pairs() const { return pairs_; }
   /// Image code of each pair: x_i - x_j + image_shift(code, L) is the separation.
   const std::vector<std::uint8_t>& images() const { return images_; }
+  /// CSR row starts, size N + 1 (pairs of particle i: [offsets()[i], offsets()[i+1])).
+  const std::vector<std::uint32_t>& offsets() const { return offsets_; }
+  /// Particles that own at least one pair, ascending.
+  const std::vector<std::uint32_t>& rows() const { return rows_; }
   /// Shift (m) of image code c = (n_x+1) + 3 (n_y+1) + 9 (n_z+1): (n_x L_x, n_y L_y, n_z L_z).
   static Vec3 image_shift(int code, const Vec3& L) {
     return {double(code % 3 - 1) * L.x, double((code / 3) % 3 - 1) * L.y, double(code / 9 - 1) * L.z};
@@ -44,12 +56,17 @@ class NeighborList {
   void report_motion_bound(double d) { pending_bound_ = d; have_pending_ = true; }
 
  private:
+  void group_by_first(std::span<const double> radius);
   std::unique_ptr<Detector> det_;
   double skin_;
   bool built_ = false;
   std::size_t rebuilds_ = 0;
   std::vector<Pair> pairs_;
   std::vector<std::uint8_t> images_;
+  std::vector<std::uint32_t> offsets_;
+  std::vector<Pair> scratch_;             // detector output, before grouping
+  std::vector<std::uint32_t> fill_;
+  std::vector<std::uint32_t> rows_;
   std::vector<Vec3> x0_;
   Vec3 L0_;
   double max_cut_ = 0.0;

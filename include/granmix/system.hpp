@@ -44,14 +44,21 @@ class System {
   std::int64_t step = 0;
   std::string stage;
 
-  /// Recomputes every force (contact law + background damping) and the stats. Never
-  /// reorders storage (see maintain()).
+  /// Recomputes every force (contact law + background damping). Never reorders storage (see
+  /// maintain()). The force statistics are measured in the same pass only if request_stats()
+  /// was called since the previous evaluation; otherwise stats() measures them on demand.
   void compute_forces();
+  /// Asks the next compute_forces() to measure ForceStats in its pair loop (sampling steps):
+  /// the statistics cost about a quarter of the pair loop, so steps that nobody samples skip them.
+  void request_stats() { stats_requested_ = true; }
   /// Re-sorts particle storage when a re-sort is due (after neighbour rebuilds); all arrays,
   /// forces included, are permuted together. Steppers call this at the start of a step, when
   /// no per-particle scratch data of theirs is live. Returns true if storage was reordered.
   bool maintain();
-  const ForceStats& stats() const { return stats_; }
+  /// Statistics of the last force evaluation: from its pair loop if requested, else measured
+  /// now by a separate pass over the list (identical except that the dashpot part of the virial
+  /// then uses the velocities of now, not those the forces were evaluated with).
+  const ForceStats& stats() const;
   NeighborList& neighbor_list() { return *nlist_; }
   const SystemOptions& options() const { return opt_; }
 
@@ -81,7 +88,9 @@ class System {
  private:
   SystemOptions opt_;
   std::unique_ptr<NeighborList> nlist_;
-  ForceStats stats_;
+  mutable ForceStats stats_;
+  mutable bool stats_valid_ = false;
+  bool stats_requested_ = false;
   std::size_t last_sort_rebuild_ = 0;
   bool sort_due_ = false;
 };

@@ -8,7 +8,33 @@ namespace granmix {
 NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin) : det_(std::move(det)), skin_(skin) {}
 
 std::size_t NeighborList::memory_bytes() const {
-  return pairs_.capacity() * sizeof(Pair) + x0_.capacity() * sizeof(Vec3) + det_->memory_bytes();
+  return (pairs_.capacity() + scratch_.capacity()) * sizeof(Pair) + images_.capacity() +
+         (offsets_.capacity() + fill_.capacity() + rows_.capacity()) * sizeof(std::uint32_t) + x0_.capacity() * sizeof(Vec3) +
+         det_->memory_bytes();
+}
+
+void NeighborList::group_by_first(std::span<const double> radius) {
+  // The row owner of a pair is its larger particle (the smaller index among equals): a coarse
+  // particle then owns all its pairs with fines, so rows are long where it matters (a coarse
+  // sphere surrounded by dozens of fines) and the per-row overhead is paid rarely. Counting
+  // sort by owner, stable within a row; rows_ lists the non-empty rows.
+  const std::size_t n = radius.size();
+  auto owner = [&](const Pair& q) {
+    const bool i_first = radius[q.i] < radius[q.j] || (radius[q.i] == radius[q.j] && q.i < q.j);
+    return i_first ? q : Pair{q.j, q.i};
+  };
+  offsets_.assign(n + 1, 0);
+  for (const Pair& q : scratch_) ++offsets_[owner(q).i + 1];
+  for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] += offsets_[i];
+  pairs_.resize(scratch_.size());
+  fill_.assign(offsets_.begin(), offsets_.end() - 1);
+  for (const Pair& q : scratch_) {
+    const Pair o = owner(q);
+    pairs_[fill_[o.i]++] = o;
+  }
+  rows_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (offsets_[i + 1] > offsets_[i]) rows_.push_back(std::uint32_t(i));
 }
 
 bool NeighborList::update(const Box& box, Particles& p, bool force) {
@@ -35,7 +61,8 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
     }
   }
   for (auto& x : p.position) x = box.wrap(x);
-  det_->find_pairs(box, p.position, p.radius, skin_, pairs_);
+  det_->find_pairs(box, p.position, p.radius, skin_, scratch_);
+  group_by_first(p.radius);
   images_.resize(pairs_.size());
   const Vec3 invL = box.inverse_lengths();
   for (std::size_t k = 0; k < pairs_.size(); ++k) {

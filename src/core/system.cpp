@@ -42,6 +42,105 @@ void System::scale_mass(std::int32_t sp, double factor) {
     if (particles.species[i] == sp) particles.inv_mass[i] /= factor;
 }
 
+namespace {
+
+// One pair of the generic force loop: the linear spring-dashpot law (contact_law.hpp) on the
+// pair geometry. Returns false if the pair does not touch. fn is the normal force (N), F the
+// force on i, dist the centre distance, delta the overlap.
+struct PairForce {
+  double fn, dist, delta;
+  Vec3 F;
+};
+inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, double g_n, PairForce& o) {
+  const double r2 = norm2(d);
+  if (r2 >= cut * cut) return false;
+  o.dist = std::sqrt(r2);
+  const double inv = 1.0 / o.dist;
+  o.delta = cut - o.dist;
+  // overlap rate d(delta)/dt = -(v_rel . d) / |d|; f_n = k delta + gamma d(delta)/dt
+  o.fn = k_n * o.delta - g_n * dot(vrel, d) * inv;
+  o.F = (o.fn * inv) * d;
+  return true;
+}
+
+// The generic pair loop over the grouped neighbour list. kForces accumulates the contact
+// forces into f; kStats measures ForceStats. Two traversals of the same arrays:
+// - kRows: row by row (CSR), the force on the owner i kept in registers, one store per pair.
+//   Best when rows are long (dense monodisperse packings: ~7 pairs per row).
+// - flat: pair by pair, both forces stored. Best when most rows hold one or two pairs (a sea
+//   of rattling fines), where the row loop would mispredict its exit branch once per row.
+template <bool kForces, bool kStats, bool kRows>
+ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box, const LinearSpringDashpot& law,
+                     Vec3* f) {
+  ForceStats st;
+  double maxov = 0.0;
+  Vec3 shift[27];
+  for (int c = 0; c < 27; ++c) shift[c] = NeighborList::image_shift(c, box.lengths());
+  const Vec3 rate = box.strain_rate();
+  const Vec3* x = p.position.data();
+  const Vec3* v = p.velocity.data();
+  const double* r = p.radius.data();
+  const std::int32_t* sp = p.species.data();
+  const Pair* pairs = nl.pairs().data();
+  const std::uint8_t* img = nl.images().data();
+  const double k_n = law.p.k, g_n = law.p.gamma;
+  auto account = [&](std::uint32_t i, std::uint32_t j, const PairForce& pf) {
+    ++st.contacts;
+    st.potential += law.potential(pf.delta);
+    st.virial[contact_type(sp[i], sp[j])] += pf.fn * pf.dist;
+    maxov = std::max(maxov, pf.delta / std::min(r[i], r[j]));
+  };
+  PairForce pf;
+  if constexpr (kRows) {
+    const std::uint32_t* off = nl.offsets().data();
+    for (const std::uint32_t i : nl.rows()) {
+      const std::uint32_t k0 = off[i], k1 = off[i + 1];
+      const Vec3 xi = x[i], vi = v[i];
+      const double ri = r[i];
+      Vec3 fi{0, 0, 0};
+      for (std::uint32_t k = k0; k < k1; ++k) {
+        const std::uint32_t j = pairs[k].j;
+        const Vec3 d = xi - x[j] + shift[img[k]];
+        // relative velocity including the affine field of the deforming box
+        if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], k_n, g_n, pf)) continue;
+        if constexpr (kForces) {
+          fi += pf.F;
+          f[j] -= pf.F;
+        }
+        if constexpr (kStats) account(i, j, pf);
+      }
+      if constexpr (kForces) f[i] += fi;
+    }
+  } else {
+    const std::size_t np = nl.pairs().size();
+    for (std::size_t k = 0; k < np; ++k) {
+      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
+      const Vec3 d = x[i] - x[j] + shift[img[k]];
+      if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], k_n, g_n, pf)) continue;
+      if constexpr (kForces) {
+        f[i] += pf.F;
+        f[j] -= pf.F;
+      }
+      if constexpr (kStats) account(i, j, pf);
+    }
+  }
+  st.max_overlap_ratio = maxov;
+  return st;
+}
+
+// Row traversal once rows average this many pairs (measured on W1/W2, docs/performance.md).
+constexpr double kRowLoopMinPairsPerRow = 4.0;
+
+template <bool kForces, bool kStats>
+ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box, const LinearSpringDashpot& law,
+                     Vec3* f) {
+  const bool rows = double(nl.pairs().size()) >= kRowLoopMinPairsPerRow * double(nl.rows().size());
+  return rows ? pair_loop<kForces, kStats, true>(nl, p, box, law, f)
+              : pair_loop<kForces, kStats, false>(nl, p, box, law, f);
+}
+
+}  // namespace
+
 void System::compute_forces() {
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
       (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
@@ -49,43 +148,27 @@ void System::compute_forces() {
   const LinearSpringDashpot law(material);
   const double gb = material.background_viscosity;
   const std::size_t n = particles.size();
-  const Vec3* x = particles.position.data();
   const Vec3* v = particles.velocity.data();
-  const double* r = particles.radius.data();
-  const std::int32_t* sp = particles.species.data();
   Vec3* f = particles.force.data();
   for (std::size_t i = 0; i < n; ++i) f[i] = -gb * v[i];
-  const Vec3 rate = box.strain_rate();
-  ForceStats st;
-  double maxov = 0.0;
-  Vec3 shift[27];
-  for (int c = 0; c < 27; ++c) shift[c] = NeighborList::image_shift(c, box.lengths());
-  const auto& pairs = nlist_->pairs();
-  const std::uint8_t* img = nlist_->images().data();
-  const std::size_t np = pairs.size();
-  for (std::size_t k = 0; k < np; ++k) {
-    const std::uint32_t i = pairs[k].i, j = pairs[k].j;
-    const Vec3 d = x[i] - x[j] + shift[img[k]];
-    const double cut = r[i] + r[j];
-    const double r2 = norm2(d);
-    if (r2 >= cut * cut) continue;
-    const double dist = std::sqrt(r2);
-    const double delta = cut - dist;
-    const Vec3 nrm = d * (1.0 / dist);
-    // relative velocity including the affine field of the deforming box
-    const Vec3 vrel = v[i] - v[j] + cmul(rate, d);
-    const double delta_dot = -dot(vrel, nrm);
-    const double fn = law.normal_force(delta, delta_dot);
-    const Vec3 F = fn * nrm;
-    f[i] += F;
-    f[j] -= F;
-    ++st.contacts;
-    st.potential += law.potential(delta);
-    st.virial[contact_type(sp[i], sp[j])] += fn * dist;
-    maxov = std::max(maxov, delta / std::min(r[i], r[j]));
+  if (stats_requested_) {
+    stats_ = pair_loop<true, true>(*nlist_, particles, box, law, f);
+    stats_valid_ = true;
+  } else {
+    pair_loop<true, false>(*nlist_, particles, box, law, f);
+    stats_valid_ = false;
   }
-  st.max_overlap_ratio = maxov;
-  stats_ = st;
+  stats_requested_ = false;
+}
+
+const ForceStats& System::stats() const {
+  if (!stats_valid_) {
+    // measured from the current state by a separate pass (same list, same positions; the
+    // dashpot part of the virial uses the current velocities)
+    stats_ = pair_loop<false, true>(*nlist_, particles, box, LinearSpringDashpot(material), nullptr);
+    stats_valid_ = true;
+  }
+  return stats_;
 }
 
 double System::kinetic_energy() const {

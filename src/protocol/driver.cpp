@@ -85,6 +85,7 @@ void Driver::check_and_sample(const std::string& stage, double fraction) {
 }
 
 void Driver::advance(const std::string& stage, double fraction) {
+  if (sys_.time + dt_ >= next_sample_) sys_.request_stats();  // measured in the pair loop of this step
   stepper_->step(sys_, dt_);
   ++steps_;
   if (sys_.time >= next_sample_) {
