@@ -22,9 +22,10 @@ namespace granmix {
 ///
 /// Pairs are grouped by an owner particle (compressed sparse rows): the pairs owned by i are
 /// pairs()[k], k in [offsets()[i], offsets()[i+1]), each with pairs()[k].i == i; the owner is
-/// the larger particle of the pair (the smaller index among equal radii), so a coarse particle
-/// owns its pairs with the fines. The force loop keeps the force on the owner in registers and
-/// stores only the force on j per pair; rows() lists the owners with at least one pair.
+/// the smaller particle of the pair (the smaller index among equal radii), so each fine owns
+/// its pairs with the coarse particles: a traversal in owner order streams the fines in storage
+/// order while the few coarse particles stay in cache. The force loop keeps the force on the
+/// owner in registers when rows are long; rows() lists the owners with at least one pair.
 class NeighborList {
  public:
   NeighborList(std::unique_ptr<Detector> det, double skin);

@@ -14,10 +14,10 @@ std::size_t NeighborList::memory_bytes() const {
 }
 
 void NeighborList::group_by_first(std::span<const double> radius) {
-  // The row owner of a pair is its larger particle (the smaller index among equals): a coarse
-  // particle then owns all its pairs with fines, so rows are long where it matters (a coarse
-  // sphere surrounded by dozens of fines) and the per-row overhead is paid rarely. Counting
-  // sort by owner, stable within a row; rows_ lists the non-empty rows.
+  // The row owner of a pair is its smaller particle (the smaller index among equals): pairs of
+  // a fine with coarse particles are then visited fine by fine, in storage order, with the few
+  // coarse particles cache-resident (owning them by the coarse particle measured 15% slower on
+  // W2). Counting sort by owner, stable within a row; rows_ lists the non-empty rows.
   const std::size_t n = radius.size();
   auto owner = [&](const Pair& q) {
     const bool i_first = radius[q.i] < radius[q.j] || (radius[q.i] == radius[q.j] && q.i < q.j);

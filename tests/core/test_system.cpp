@@ -321,3 +321,99 @@ TEST(System, SortSpatiallyWithPositionsJustOutsideTheBox) {
   }
   for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(after.position[i].x, before.position[i].x);
 }
+
+namespace {
+
+// O(N^2) reference of System::compute_forces: every pair under the minimum image, the linear
+// spring-dashpot law with the affine relative velocity, background damping, and the stats.
+struct RefForces {
+  std::vector<Vec3> f;  // input order
+  ForceStats st;
+};
+RefForces reference_forces(const Snapshot& s, const Vec3& rate) {
+  const std::size_t n = s.size();
+  RefForces out;
+  out.f.assign(n, Vec3{});
+  const Material& m = s.material;
+  for (std::size_t i = 0; i < n; ++i) out.f[i] = -m.background_viscosity * s.velocity[i];
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const Vec3 d = ref_minimum_image(s.box.lengths(), s.position[i] - s.position[j]);
+      const double cut = s.radius[i] + s.radius[j], l = norm(d);
+      if (l >= cut) continue;
+      const Vec3 nrm = d / l;
+      const double delta = cut - l;
+      const double delta_dot = -dot(s.velocity[i] - s.velocity[j] + cmul(rate, d), nrm);
+      const double fn = m.stiffness * delta + m.viscosity * delta_dot;
+      out.f[i] += fn * nrm;
+      out.f[j] -= fn * nrm;
+      ++out.st.contacts;
+      out.st.potential += 0.5 * m.stiffness * delta * delta;
+      out.st.virial[contact_type(s.species[i], s.species[j])] += fn * l;
+      out.st.max_overlap_ratio = std::max(out.st.max_overlap_ratio, delta / std::min(s.radius[i], s.radius[j]));
+    }
+  return out;
+}
+
+void expect_forces_match_reference(const Snapshot& s0, bool request_stats) {
+  Snapshot s = s0;
+  random_velocities(s, 0.05, 11);
+  System sys(s);
+  const Vec3 rate{-3.0, -2.0, -1.0};
+  sys.box.set_strain_rate(rate);
+  if (request_stats) sys.request_stats();
+  sys.compute_forces();
+  const RefForces ref = reference_forces(sys.snapshot(), rate);
+  double fscale = 0.0;
+  for (const auto& fi : ref.f) fscale = std::max(fscale, norm(fi));
+  ASSERT_GT(ref.st.contacts, 0u);
+  const auto& P = sys.particles;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    const Vec3 e = P.force[k] - ref.f[std::size_t(P.id[k])];
+    ASSERT_LT(norm(e), 1e-10 * fscale) << "particle " << P.id[k];
+  }
+  const ForceStats& st = sys.stats();
+  EXPECT_EQ(st.contacts, ref.st.contacts);
+  EXPECT_NEAR(st.potential, ref.st.potential, 1e-10 * ref.st.potential);
+  for (int t = 0; t < 3; ++t) EXPECT_NEAR(st.virial[t], ref.st.virial[t], 1e-10 * std::abs(ref.st.virial_total()));
+  EXPECT_NEAR(st.max_overlap_ratio, ref.st.max_overlap_ratio, 1e-12);
+}
+
+Snapshot packing_for_forces(int na, int nb, double q, double nu) {
+  PackingSpec spec;
+  spec.n_a = na;
+  spec.n_b = nb;
+  spec.size_ratio = q;
+  spec.nu = nu;
+  spec.seed = 5;
+  Snapshot s = random_packing(spec);
+  s.material = paper_material(1.0, 0.1);
+  return s;
+}
+
+}  // namespace
+
+// The force loop traverses the owner-grouped list row by row when rows are long (dense
+// monodisperse) and pair by pair when most rows hold one or two pairs (fines in a coarse
+// skeleton): both traversals, with the statistics measured in the loop or on demand, equal an
+// O(N^2) reference to round-off.
+TEST(System, ForcesAndStatsEqualTheBruteForceReferenceInBothTraversals) {
+  const Snapshot dense = packing_for_forces(300, 0, 1.0, 0.70);
+  const Snapshot dilute = packing_for_forces(60, 900, 0.13, 0.45);
+  for (bool req : {true, false}) {
+    SCOPED_TRACE(req ? "stats in the loop" : "stats on demand");
+    expect_forces_match_reference(dense, req);
+    expect_forces_match_reference(dilute, req);
+  }
+  // the two cases really take the two traversals (the threshold is 4 pairs per row)
+  for (const Snapshot* s : {&dense, &dilute}) {
+    System sys(*s);
+    sys.compute_forces();
+    const auto& nl = sys.neighbor_list();
+    const double per_row = double(nl.pairs().size()) / double(nl.rows().size());
+    if (s == &dense) EXPECT_GE(per_row, 4.0);
+    else EXPECT_LT(per_row, 4.0);
+    for (const std::uint32_t i : nl.rows())
+      for (std::uint32_t k = nl.offsets()[i]; k < nl.offsets()[i + 1]; ++k) ASSERT_EQ(nl.pairs()[k].i, i);
+  }
+}
