@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "granmix/overlaps.hpp"
+
 namespace granmix {
 
 namespace {
@@ -40,17 +42,12 @@ double max_force(const System& sys) {
 
 /// <|f_c|> = k <delta> over the pairs of the neighbour list that overlap.
 std::pair<double, std::size_t> mean_contact_force(System& sys) {
-  const auto& p = sys.particles;
   double s = 0.0;
   std::size_t c = 0;
-  for (const Pair& pr : sys.neighbor_list().pairs()) {
-    const Vec3 d = sys.box.minimum_image(p.position[pr.i] - p.position[pr.j]);
-    const double cut = p.radius[pr.i] + p.radius[pr.j];
-    const double r2 = norm2(d);
-    if (r2 >= cut * cut) continue;
-    s += cut - std::sqrt(r2);
+  for_each_overlap(sys, [&](const Overlap& o) {
+    s += o.overlap;
     ++c;
-  }
+  });
   return {c ? sys.material.stiffness * s / double(c) : 0.0, c};
 }
 }  // namespace

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "granmix/overlaps.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/rattlers.hpp"
 
@@ -9,27 +10,24 @@ namespace granmix {
 
 StaticResidual static_residual(System& sys) {
   sys.neighbor_list().update(sys.box, sys.particles);
-  const auto& p = sys.particles;
-  const std::size_t n = p.size();
+  const std::size_t n = sys.particles.size();
+  std::vector<Overlap> ov;
   std::vector<Contact> contacts;
-  for (const Pair& pr : sys.neighbor_list().pairs()) {
-    const Vec3 d = sys.box.minimum_image_wrapped(p.position[pr.i] - p.position[pr.j]);
-    const double cut = p.radius[pr.i] + p.radius[pr.j];
-    const double r2 = norm2(d);
-    if (r2 < cut * cut) contacts.push_back({pr.i, pr.j, cut - std::sqrt(r2)});
-  }
+  for_each_overlap(sys, [&](const Overlap& o) {
+    ov.push_back(o);
+    contacts.push_back({o.i, o.j, o.overlap});
+  });
   const auto keep = non_rattler_mask(n, contacts);
   std::vector<Vec3> f(n);
   double fsum = 0.0;
   std::size_t nc = 0;
   const double k = sys.material.stiffness;
-  for (const auto& c : contacts) {
-    if (!keep[c.i] || !keep[c.j]) continue;
-    const Vec3 d = sys.box.minimum_image_wrapped(p.position[c.i] - p.position[c.j]);
-    const Vec3 F = (k * c.overlap / norm(d)) * d;
-    f[c.i] += F;
-    f[c.j] -= F;
-    fsum += k * c.overlap;
+  for (const auto& o : ov) {
+    if (!keep[o.i] || !keep[o.j]) continue;
+    const Vec3 F = (k * o.overlap / o.l) * o.d;
+    f[o.i] += F;
+    f[o.j] -= F;
+    fsum += k * o.overlap;
     ++nc;
   }
   StaticResidual r;
@@ -44,16 +42,11 @@ StaticResidual static_residual(System& sys) {
 
 std::array<double, 3> elastic_pressure_by_type(System& sys) {
   sys.neighbor_list().update(sys.box, sys.particles);
-  const auto& p = sys.particles;
+  const auto& sp = sys.particles.species;
   std::array<double, 3> w{0, 0, 0};
-  for (const Pair& pr : sys.neighbor_list().pairs()) {
-    const Vec3 d = sys.box.minimum_image_wrapped(p.position[pr.i] - p.position[pr.j]);
-    const double cut = p.radius[pr.i] + p.radius[pr.j];
-    const double r2 = norm2(d);
-    if (r2 >= cut * cut) continue;
-    const double l = std::sqrt(r2);
-    w[contact_type(p.species[pr.i], p.species[pr.j])] += sys.material.stiffness * (cut - l) * l;
-  }
+  for_each_overlap(sys, [&](const Overlap& o) {
+    w[contact_type(sp[o.i], sp[o.j])] += sys.material.stiffness * o.overlap * o.l;
+  });
   const double s = 1.0 / (3.0 * sys.box.volume());
   for (auto& x : w) x *= s;
   return w;
