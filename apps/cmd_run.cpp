@@ -18,12 +18,7 @@ namespace {
 /// The KINSOL equilibrium certificate for every relaxed state, when SUNDIALS is built in.
 void plug_certificate(RunOptions& ro) {
 #ifdef GRANMIX_HAVE_SUNDIALS
-  ro.certify = [](const Snapshot& s) {
-    const Certificate c = certify_equilibrium(s);
-    auto a = c.attributes("eq_");
-    a["eq_passes"] = c.passes ? 1.0 : 0.0;
-    return a;
-  };
+  ro.certify = kinsol_certifier();
 #else
   (void)ro;
 #endif
@@ -36,47 +31,54 @@ std::string self_exe() {
   return p.string();
 }
 
+/// One line per state; K and K_beta1 by the method in the last column (protocol.bulk_modulus),
+/// Kl_beta1 the linear-response K_beta1 (when computed).
 void print_table(const std::vector<nlohmann::json>& rows) {
-  std::printf("%8s %6s %6s %6s %7s %7s %8s %9s %9s %7s\n", "N_B", "seed", "r_B/r_A", "nu", "C*", "nu*", "p", "K",
-              "Kl_beta1", "nu_c");
+  std::printf("%8s %6s %6s %6s %7s %7s %8s %9s %9s %9s %7s %s\n", "N_B", "seed", "r_B/r_A", "nu", "C*", "nu*", "p",
+              "K", "K_beta1", "Kl_beta1", "nu_c", "K_method");
   for (const auto& r : rows) {
     auto g = [&](const char* k) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : NAN; };
-    std::printf("%8.0f %6.0f %6.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %7.4f\n", g("N_B_total"), g("seed"),
-                g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1_linear"), g("nu_c"));
+    const std::string method = r.contains("K_method") && r["K_method"].is_string() ? r["K_method"].get<std::string>() : "-";
+    std::printf("%8.0f %6.0f %6.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %9.5f %7.4f %s\n", g("N_B_total"), g("seed"),
+                g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1"), g("K_beta1_linear"),
+                g("nu_c"), method.c_str());
   }
 }
 
-Register reg_run("run", "The paper's protocol for one mixture (resumes an interrupted run in DIR)", [](CLI::App& app) {
-  struct Opt { std::string cfg, out; bool quiet = false; };
-  auto o = std::make_shared<Opt>();
-  app.add_option("config", o->cfg, "TOML configuration (an empty file is the paper's reference case)")->required();
+/// The options `run` and `sweep` share: CONFIG, --out, --quiet; returns what the command runs.
+struct CommonOptions {
+  std::string cfg, out;
+  bool quiet = false;
+};
+std::shared_ptr<CommonOptions> add_common_options(CLI::App& app, const char* config_help) {
+  auto o = std::make_shared<CommonOptions>();
+  app.add_option("config", o->cfg, config_help)->required();
   app.add_option("--out", o->out, "output directory")->required();
   app.add_flag("--quiet", o->quiet, "no progress line");
+  return o;
+}
+void finish(const std::vector<nlohmann::json>& rows, const std::string& out) {
+  print_table(rows);
+  std::cout << nlohmann::json{{"states", rows.size()}, {"out", out}}.dump() << std::endl;
+}
+
+Register reg_run("run", "The paper's protocol for one mixture (resumes an interrupted run in DIR)", [](CLI::App& app) {
+  auto o = add_common_options(app, "TOML configuration (an empty file is the paper's reference case)");
   return [o] {
-    const RunConfig cfg = load_config(o->cfg);
     RunOptions ro;
     ro.progress = !o->quiet;
     plug_certificate(ro);
-    const auto rows = run_protocol(cfg, o->out, ro);
-    print_table(rows);
-    std::cout << nlohmann::json{{"states", rows.size()}, {"out", o->out}}.dump() << std::endl;
+    finish(run_protocol(load_config(o->cfg), o->out, ro), o->out);
   };
 }, 40);
 
 Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep]; resumable", [](CLI::App& app) {
-  struct Opt { std::string cfg, out; bool quiet = false; };
-  auto o = std::make_shared<Opt>();
-  app.add_option("config", o->cfg, "TOML configuration with a [sweep] section")->required();
-  app.add_option("--out", o->out, "output directory")->required();
-  app.add_flag("--quiet", o->quiet, "no progress line");
+  auto o = add_common_options(app, "TOML configuration with a [sweep] section");
   return [o] {
-    const RunConfig cfg = load_config(o->cfg);
     RunOptions ro;
     ro.progress = !o->quiet;
-    run_sweep(cfg, o->out, self_exe(), ro);
-    const auto rows = read_rows_csv((std::filesystem::path(o->out) / "states.csv").string());
-    print_table(rows);
-    std::cout << nlohmann::json{{"states", rows.size()}, {"out", o->out}}.dump() << std::endl;
+    run_sweep(load_config(o->cfg), o->out, self_exe(), ro);
+    finish(read_rows_csv((std::filesystem::path(o->out) / "states.csv").string()), o->out);
   };
 }, 41);
 

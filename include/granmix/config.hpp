@@ -46,6 +46,24 @@ struct ProtocolConfig {
   double skin = 0.4;                ///< Verlet skin in units of the smallest radius
   double pv_every_tc = 10;          ///< sampling interval of the p-V curve (t_c(AA))
   bool remove_fines_state = true;   ///< also measure K with all B removed (beta -> 1 limit)
+  /// Method of the bulk modulus in column K (and K_beta1), named in column K_method:
+  /// "perturbation" (the paper's: relax again after a volumetric step dnu; default: on the
+  /// paper-scale states it agrees with the linear response to a median 1.4e-3 and is a median
+  /// 3.3x faster, docs/equilibrium.md section 8) or "linear" (linear response of the static
+  /// contact network, section 4: the better choice near jamming, where the finite step unjams
+  /// or rearranges the packing). K_perturbation* / K_linear* hold each method's own values.
+  /// When the chosen method fails (the perturbed relaxation does not converge, the linear
+  /// solve fails), K is the other one's and K_method says so.
+  std::string bulk_modulus = "perturbation";
+  /// Also compute the other method's K (its own columns only), as a cross-check (default on:
+  /// it costs the linear solve, 0.25-0.9 s per state at N = 1050-5000).
+  bool bulk_modulus_crosscheck = true;
+  /// Replace each relaxed state by its Newton-polished (KINSOL) state when the solve converged
+  /// and no contact between non-rattlers opened or closed (needs SUNDIALS). Off by default: the
+  /// polish balances the non-rattlers with the rattlers' contacts left out, so in the full
+  /// contact law it is no more static than the relaxed state, and K changes by < 2e-5
+  /// (docs/equilibrium.md section 8).
+  bool accept_polished = false;
 };
 
 struct SweepConfig {

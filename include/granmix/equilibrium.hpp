@@ -13,6 +13,7 @@
 
 #include "granmix/integrator.hpp"
 #include "granmix/linear_response.hpp"
+#include "granmix/run.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
 
@@ -132,6 +133,10 @@ Certificate certify_equilibrium(const System& sys, const CertificateOptions& opt
 /// Writes positions given in input (id) order into the System (wrapped), zeroes the
 /// velocities, invalidates the neighbour list and recomputes the forces.
 void apply_positions(System& sys, std::span<const Vec3> positions_input_order);
+
+/// The certificate as the runner's hook (RunOptions::certify): certify_equilibrium(s, opt)
+/// with keep_positions when the runner asks for the polished state; columns attributes("eq_").
+RunOptions::Certifier kinsol_certifier(CertificateOptions opt = {});
 
 // ---------------------------------------------------------------------------------------------
 // CVODE stepper

@@ -13,13 +13,24 @@
 
 namespace granmix {
 
+/// What an equilibrium certificate tells the runner about one relaxed state.
+struct CertifyResult {
+  /// Scalars for the row, keys eq_*; must contain eq_passes, eq_converged, eq_contacts_opened
+  /// and eq_contacts_closed (1/0 and counts).
+  std::map<std::string, double> columns;
+  /// The Newton-polished positions (snapshot order), when asked for and the solve converged.
+  std::vector<Vec3> polished;
+};
+
 struct RunOptions {
   bool progress = true;  ///< progress line on stderr when it is a terminal
   std::string label;     ///< shown in the progress line
-  /// Equilibrium certificate of a relaxed state (the app plugs in the SUNDIALS/KINSOL one;
-  /// granmix_core stays free of SUNDIALS). Returns scalars for the row (keys eq_*), and must
-  /// contain "eq_passes" (1 or 0). Empty: no certificate.
-  std::function<std::map<std::string, double>(const Snapshot&)> certify;
+  /// Equilibrium certificate of a relaxed state, called as certify(state, want_polished)
+  /// (the app plugs in the SUNDIALS/KINSOL one, kinsol_certifier() in equilibrium.hpp;
+  /// granmix_core stays free of SUNDIALS). Empty: no certificate, and
+  /// protocol.accept_polished = true is refused.
+  using Certifier = std::function<CertifyResult(const Snapshot&, bool)>;
+  Certifier certify;
 };
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,
@@ -39,6 +50,16 @@ std::vector<nlohmann::json> read_rows_csv(const std::string& path);
 /// Adds the paper's predictions (Eqs. csAcsB1, g_3defnbi2, isofabriceq1, pstarmain, g_sdefnbi2,
 /// Bpredict; appendix C's D fit and measured p_0) to the rows of one mixture.
 void add_predictions(std::vector<nlohmann::json>& rows);
+
+/// The bulk-modulus columns of a relaxed (static) state, as a run writes them, by
+/// cfg.protocol.bulk_modulus (and the other method too with bulk_modulus_crosscheck):
+/// K_linear, K_linear_{AA,AB,BB}, K_linear_affine, K_linear_ok, K_linear_seconds (linear
+/// response), K_perturbation, K_perturbation_{AA,AB,BB}, K_perturbation_ok,
+/// K_perturbation_seconds, K_contacts_changed, relax_perturb_* (the paper's perturbation by
+/// cfg.protocol.dnu, relaxed with cfg.protocol.relax_method), and K, K_AA, K_AB, K_BB copied
+/// from the method named in K_method. When the linear solve fails, K falls back to the
+/// perturbation (K_method says so). The *_seconds are wall times of each method alone.
+nlohmann::json bulk_modulus_columns(const RunConfig& cfg, const Snapshot& relaxed);
 
 /// Columns every states.csv starts with (contracts.md), in this order.
 const std::vector<std::string>& state_columns();

@@ -380,6 +380,18 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
 
 // ---------------------------------------------------------------------------------------------
 
+RunOptions::Certifier kinsol_certifier(CertificateOptions opt) {
+  return [opt](const Snapshot& s, bool want_polished) {
+    CertificateOptions o = opt;
+    o.keep_positions = want_polished;
+    Certificate c = certify_equilibrium(s, o);
+    CertifyResult r;
+    r.columns = c.attributes("eq_");
+    if (want_polished && c.converged) r.polished = std::move(c.positions);
+    return r;
+  };
+}
+
 std::map<std::string, double> Certificate::attributes(const std::string& p) const {
   return {
       {p + "passes", passes ? 1.0 : 0.0},

@@ -57,8 +57,8 @@ struct Reader {
   }
   void boolean(const std::string& k, bool& v) {
     if (auto* n = get(k)) {
-      if (auto b = n->value<bool>()) v = *b;
-      else bad(key(k), "must be true or false");
+      if (!n->is_boolean()) bad(key(k), "must be true or false");
+      v = n->value<bool>().value();
     }
   }
   template <class T>
@@ -146,6 +146,9 @@ RunConfig parse_config(const std::string& text, const std::string& origin) {
     r.number("skin", p.skin);
     r.number("pv_every_tc", p.pv_every_tc);
     r.boolean("remove_fines_state", p.remove_fines_state);
+    r.string("bulk_modulus", p.bulk_modulus);
+    r.boolean("bulk_modulus_crosscheck", p.bulk_modulus_crosscheck);
+    r.boolean("accept_polished", p.accept_polished);
     r.finish();
   }
   {
@@ -207,6 +210,8 @@ void validate(const RunConfig& c) {
     bad("protocol.detector", "must be hgrid, cells, hgrid-topdown or brute");
   if (!(p.skin >= 0 && p.skin <= 5)) bad("protocol.skin", "must be in [0, 5]");
   if (!(p.pv_every_tc > 0)) bad("protocol.pv_every_tc", "must be > 0");
+  if (p.bulk_modulus != "linear" && p.bulk_modulus != "perturbation")
+    bad("protocol.bulk_modulus", "must be \"linear\" or \"perturbation\"");
   if (c.sweep.n_b.empty()) bad("sweep.n_b", "must not be empty");
   for (int nb : c.sweep.n_b)
     if (nb < 1 || std::cbrt(m.phi * m.n_a / nb) > 1.0 + 1e-12)
@@ -240,7 +245,9 @@ std::string to_toml(const RunConfig& c) {
     << "\nrelax_max_tc = " << p.relax_max_tc << "\nrelax_prep_tc = " << p.relax_prep_tc << "\ndnu = " << p.dnu
     << "\nmass_scaling = " << p.mass_scaling << "\ndt_fraction = " << p.dt_fraction << "\ndetector = \""
     << p.detector << "\"\nskin = " << p.skin << "\npv_every_tc = " << p.pv_every_tc
-    << "\nremove_fines_state = " << (p.remove_fines_state ? "true" : "false") << "\n\n";
+    << "\nremove_fines_state = " << (p.remove_fines_state ? "true" : "false") << "\nbulk_modulus = \""
+    << p.bulk_modulus << "\"\nbulk_modulus_crosscheck = " << (p.bulk_modulus_crosscheck ? "true" : "false")
+    << "\naccept_polished = " << (p.accept_polished ? "true" : "false") << "\n\n";
   o << "[sweep]\nn_b = ";
   list(c.sweep.n_b);
   o << "seeds = ";

@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -21,6 +20,7 @@
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/mixture.hpp"
+#include "granmix/overlaps.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/xdmf.hpp"
 #include "progress.hpp"
@@ -47,6 +47,8 @@ std::string nu_tag(double nu) {
 /// p_n below which the unloading packing counts as unjammed (spec.md: nu_c is where the
 /// pressure vanishes on the unloading branch).
 constexpr double kJammingThreshold = 1e-5;
+
+constexpr const char* kTypeName[3] = {"AA", "AB", "BB"};  // contact_type() order
 
 /// Samples of the p-V curve (every pv_every_tc) during the protocol.
 class PVRecorder final : public Observer {
@@ -106,6 +108,11 @@ struct Stages {
   SystemOptions sysopt;
   std::vector<Observer*> observers;
 
+  explicit Stages(const RunConfig& c, std::vector<Observer*> obs = {})
+      : cfg(c), tc_aa(c.material.contact_duration(c.mixture.r_a, c.mixture.r_a)), observers(std::move(obs)) {
+    sysopt.detector = c.protocol.detector;
+    sysopt.skin_factor = c.protocol.skin;
+  }
   System make_system(const Snapshot& s) const {
     System sys(s, sysopt);
     if (cfg.protocol.mass_scaling != 1.0) sys.scale_mass(kSpeciesB, cfg.protocol.mass_scaling);
@@ -150,42 +157,151 @@ json relax_json(const RelaxResult& r, double tc) {
           {"force_ratio", r.force_ratio}, {"method", r.method}};
 }
 
-/// Relaxes `start`, analyses it, perturbs it by dnu and relaxes again; returns the row and the
-/// relaxed snapshot. The perturbation keeps nu as the state's nominal value.
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::size_t count_overlaps(System& sys) {
+  std::size_t n = 0;
+  for_each_overlap(sys, [&](const Overlap&) { ++n; });
+  return n;
+}
+
+/// The paper's K: a pure volumetric step nu -> nu (1 + dnu_rel) of the relaxed state, relaxed
+/// again; K_t = (2 r_A / k) nu dP_t/dnu from the elastic pressure of each contact type.
+json perturbation_modulus(const Stages& st, const Snapshot& relaxed, double dnu_rel, const std::string& tag) {
+  const auto t0 = std::chrono::steady_clock::now();
+  System sys = st.make_system(relaxed);
+  sys.compute_forces();
+  const auto p0 = elastic_pressure_by_type(sys);
+  const std::size_t c0 = count_overlaps(sys);
+  const double nu = sys.volume_fraction();
+  const double dnu = dnu_rel * nu;
+  const double sc = std::cbrt(nu / (nu + dnu));
+  sys.scale_box({sc, sc, sc});
+  Driver d = st.make_driver(sys);
+  const RelaxResult r1 = st.relax(d, "perturb " + tag);
+  const auto p1 = elastic_pressure_by_type(sys);
+  const double scale = 2.0 * reference_radius_A(relaxed.radius, relaxed.species) / sys.material.stiffness * nu / dnu;
+  json out;
+  double sum = 0.0;
+  for (int t = 0; t < 3; ++t) {
+    const double k = scale * (p1[t] - p0[t]);
+    out[std::string("K_perturbation_") + kTypeName[t]] = k;
+    sum += k;
+  }
+  out["K_perturbation"] = sum;
+  out["K_contacts_changed"] = double(count_overlaps(sys)) - double(c0);
+  out["relax_perturb"] = relax_json(r1, st.tc_aa);
+  out["K_perturbation_ok"] = r1.converged;
+  out["K_perturbation_seconds"] = seconds_since(t0);
+  return out;
+}
+
+/// Linear-response K of the static contact network (docs/equilibrium.md section 4).
+json linear_modulus(const Stages& st, const Snapshot& relaxed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  json out;
+  try {
+    LinearResponseOptions lo;
+    lo.detector = st.cfg.protocol.detector;
+    const BulkModulus lk = linear_bulk_modulus(relaxed, lo);
+    out["K_linear"] = lk.K;
+    for (int t = 0; t < 3; ++t) out[std::string("K_linear_") + kTypeName[t]] = lk.K_part[t];
+    out["K_linear_affine"] = lk.K_affine;
+    out["K_linear_ok"] = lk.ok;
+    if (!lk.ok) out["K_linear_error"] = lk.message;
+  } catch (const std::exception& e) {
+    out["K_linear_ok"] = false;
+    out["K_linear_error"] = e.what();
+  }
+  out["K_linear_seconds"] = seconds_since(t0);  // network + solve
+  return out;
+}
+
+/// The bulk modulus columns of a relaxed state (see bulk_modulus_columns in run.hpp).
+json modulus_columns(const Stages& st, const Snapshot& relaxed, double dnu_rel, const std::string& tag) {
+  const auto& P = st.cfg.protocol;
+  json out = json::object();
+  auto compute = [&](const std::string& m) {
+    if (m == "linear" && !out.contains("K_linear_ok")) out.update(linear_modulus(st, relaxed));
+    if (m == "perturbation" && !out.contains("K_perturbation_ok"))
+      out.update(perturbation_modulus(st, relaxed, dnu_rel, tag));
+  };
+  auto ok = [&](const std::string& m) { return out.value("K_" + m + "_ok", false); };
+  const std::string other = P.bulk_modulus == "linear" ? "perturbation" : "linear";
+  compute(P.bulk_modulus);
+  if (P.bulk_modulus_crosscheck) compute(other);
+  std::string method = P.bulk_modulus;
+  if (!ok(method)) {
+    // never a silent failure: K from the other method if that one works, and K_method says so
+    compute(other);
+    if (ok(other)) {
+      std::fprintf(stderr, "granmix: warning: the %s K of %s failed; column K is the %s K\n", method.c_str(),
+                   tag.c_str(), other.c_str());
+      method = other;
+    }
+  }
+  auto value = [&](const std::string& k) { return out.contains(k) ? out[k] : json(NAN); };
+  const std::string src = "K_" + method;
+  out["K"] = value(src);
+  for (int t = 0; t < 3; ++t) out[std::string("K_") + kTypeName[t]] = value(src + "_" + kTypeName[t]);
+  out["K_method"] = method;
+  return out;
+}
+
+/// Certificate of the relaxed state `s`; with accept_polished, `s` becomes the Newton-polished
+/// state when the solve converged without a contact change between non-rattlers, and the
+/// eq_* columns are those of the state kept (the polish of the relaxed one: polish_*).
+void certify_state(const RunConfig& cfg, const RunOptions::Certifier& certify, Snapshot& s, json& row,
+                   const std::string& tag) {
+  const bool accept = cfg.protocol.accept_polished;
+  CertifyResult c = certify(s, accept);
+  if (accept) {
+    auto col = [&](const char* k) { auto it = c.columns.find(k); return it == c.columns.end() ? NAN : it->second; };
+    std::string why;
+    if (col("eq_converged") != 1.0) why = "the Newton solve did not converge";
+    else if (col("eq_contacts_opened") != 0.0 || col("eq_contacts_closed") != 0.0)
+      why = "contacts between non-rattlers opened or closed";
+    else if (c.polished.size() != s.size()) why = "no polished positions";
+    for (const auto& [k, v] : c.columns) row["polish_" + k.substr(3)] = v;  // eq_x -> polish_x
+    row["polish_accepted"] = why.empty();
+    if (!why.empty()) {
+      row["polish_reason"] = why;
+      std::fprintf(stderr, "granmix: warning: state %s keeps its relaxed positions: %s\n", tag.c_str(), why.c_str());
+    } else {
+      s.position = std::move(c.polished);
+      s.velocity.assign(s.size(), Vec3{});
+      c = certify(s, false);  // the certificate of the state that is kept
+    }
+  }
+  for (const auto& [k, v] : c.columns) row[k] = v;
+  if (row.value("eq_passes", 0.0) != 1.0)
+    std::fprintf(stderr, "granmix: warning: state %s failed its equilibrium certificate (see eq_* columns)\n",
+                 tag.c_str());
+}
+
+/// Relaxes `start`, certifies it (when `certify` is set), analyses it and measures K; returns
+/// the row and the relaxed (or polished) snapshot.
 struct StateResult {
   json row;
   Snapshot relaxed;
 };
 
-StateResult relax_and_measure(const Stages& st, const Snapshot& start, double nu_nominal, double dnu,
-                              const std::string& tag) {
+StateResult relax_and_measure(const Stages& st, const Snapshot& start, double dnu_rel, const std::string& tag,
+                              const RunOptions::Certifier* certify) {
   System sys = st.make_system(start);
   Driver d = st.make_driver(sys);
   const RelaxResult r0 = st.relax(d, "relax " + tag);
-  const Snapshot s0 = sys.snapshot();
-  const StaticAnalysis a0 = analyze_static(s0, st.cfg.protocol.detector);
-  // pure volumetric perturbation: nu -> nu + dnu
-  const double nu_now = sys.volume_fraction();
-  const double sc = std::cbrt(nu_now / (nu_now + dnu));
-  sys.scale_box({sc, sc, sc});
-  Driver d1 = st.make_driver(sys);
-  const RelaxResult r1 = st.relax(d1, "perturb " + tag);
-  const StaticAnalysis a1 = analyze_static(sys.snapshot(), st.cfg.protocol.detector);
-  const double k = s0.material.stiffness;
-  const double ra = a0.r_A;
-  const double scale = 2.0 * ra / k * nu_now / dnu;
   StateResult out;
-  out.relaxed = s0;
+  out.relaxed = sys.snapshot();
+  json checks = json::object();
+  if (certify && *certify) certify_state(st.cfg, *certify, out.relaxed, checks, tag);
   json& row = out.row;
-  row = to_json_object(a0);
-  row["K"] = scale * (a1.P - a0.P);
-  row["K_AA"] = scale * (a1.P_type[0] - a0.P_type[0]);
-  row["K_AB"] = scale * (a1.P_type[1] - a0.P_type[1]);
-  row["K_BB"] = scale * (a1.P_type[2] - a0.P_type[2]);
-  row["K_contacts_changed"] = double(a1.contacts) - double(a0.contacts);
+  row = to_json_object(analyze_static(out.relaxed, st.cfg.protocol.detector));
+  row.update(modulus_columns(st, out.relaxed, dnu_rel, tag));
+  row.update(checks);
   row["relax"] = relax_json(r0, st.tc_aa);
-  row["relax_perturb"] = relax_json(r1, st.tc_aa);
-  row["nu_nominal"] = nu_nominal;
   return out;
 }
 
@@ -207,9 +323,16 @@ json flatten(const json& j, const std::string& prefix = "") {
 
 }  // namespace
 
+json bulk_modulus_columns(const RunConfig& cfg, const Snapshot& relaxed) {
+  const Stages st(cfg);
+  System sys = st.make_system(relaxed);
+  return flatten(modulus_columns(st, relaxed, cfg.protocol.dnu / sys.volume_fraction(), "snapshot"));
+}
+
 const std::vector<std::string>& state_columns() {
   static const std::vector<std::string> c{"N_B_total", "beta", "size_ratio", "nu", "seed", "C_star", "nu_star",
-                                          "Fv", "p_n", "p", "K", "K_AA", "K_AB", "K_BB", "nu_c"};
+                                          "Fv", "p_n", "p", "K", "K_AA", "K_AB", "K_BB", "nu_c",
+                                          "K_method"};
   return c;
 }
 
@@ -234,9 +357,10 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
   ProgressLine progress(opt.label.empty() ? "[n_b=" + std::to_string(M.n_b) + "]" : opt.label, opt.progress);
   PVRecorder pv;
   pv.r_a = M.r_a;
-  Stages st{cfg, cfg.material.contact_duration(M.r_a, M.r_a), {}, {&progress, &pv}};
-  st.sysopt.detector = P.detector;
-  st.sysopt.skin_factor = P.skin;
+  if (P.accept_polished && !opt.certify)
+    throw std::runtime_error("protocol.accept_polished = true needs the KINSOL equilibrium certificate, and this "
+                             "granmix was built without SUNDIALS (GRANMIX_WITH_SUNDIALS=OFF)");
+  Stages st(cfg, {&progress, &pv});
   json timings = json::object();
   auto lap = [&, t = std::chrono::steady_clock::now()](const std::string& name) mutable {
     const auto now = std::chrono::steady_clock::now();
@@ -304,58 +428,29 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       continue;
     }
     const Snapshot captured = read_snapshot((ck / ("unload_" + tag + ".h5")).string());
-    StateResult res = relax_and_measure(st, captured, nu, P.dnu, tag);
+    StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify);
     json row = flatten(res.row);
-    // linear-response K of the same static state (docs/equilibrium.md), beside the
-    // perturbation K of the paper
-    try {
-      const BulkModulus lk = linear_bulk_modulus(res.relaxed);
-      row["K_linear"] = lk.K;
-      row["K_linear_AA"] = lk.K_part[0];
-      row["K_linear_AB"] = lk.K_part[1];
-      row["K_linear_BB"] = lk.K_part[2];
-      row["K_linear_affine"] = lk.K_affine;
-      row["K_linear_ok"] = lk.ok;
-      row["K_linear_seconds"] = lk.seconds;
-    } catch (const std::exception& e) {
-      row["K_linear_error"] = e.what();
-    }
-    if (opt.certify) {
-      for (const auto& [k, v] : opt.certify(res.relaxed)) row[k] = v;
-      if (row.value("eq_passes", 0.0) != 1.0)
-        std::fprintf(stderr, "granmix: warning: state %s failed its equilibrium certificate (see eq_* columns)\n",
-                     tag.c_str());
-    }
     if (P.remove_fines_state) {
-      Snapshot a_only = res.relaxed;
-      Snapshot f;
-      f.box = a_only.box;
-      f.material = a_only.material;
-      for (std::size_t i = 0; i < a_only.size(); ++i)
-        if (a_only.species[i] == kSpeciesA) {
-          f.position.push_back(a_only.position[i]);
-          f.radius.push_back(a_only.radius[i]);
-          f.species.push_back(0);
-          f.velocity.push_back(a_only.velocity.empty() ? Vec3{} : a_only.velocity[i]);
+      // the beta -> 1 limit: every B removed from the relaxed packing, relaxed again (not
+      // certified); the A-only packing sits closer to jamming (nu / (1 + phi))
+      Snapshot a_only;
+      a_only.box = res.relaxed.box;
+      a_only.material = res.relaxed.material;
+      for (std::size_t i = 0; i < res.relaxed.size(); ++i)
+        if (res.relaxed.species[i] == kSpeciesA) {
+          a_only.position.push_back(res.relaxed.position[i]);
+          a_only.radius.push_back(res.relaxed.radius[i]);
+          a_only.species.push_back(kSpeciesA);
+          a_only.velocity.push_back(res.relaxed.velocity.empty() ? Vec3{} : res.relaxed.velocity[i]);
         }
-      const double nu_a = [&] {
-        double v = 0;
-        for (double r : f.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
-        return v / f.box.volume();
-      }();
-      StateResult lim = relax_and_measure(st, f, nu_a, P.dnu * nu_a / nu, tag + " A only");
-      row["K_beta1"] = lim.row["K"];
-      // the A-only packing sits closer to jamming (nu / 1.05): the finite perturbation can
-      // rearrange it, so the linear-response K of the same relaxed state is given beside it
-      try {
-        const BulkModulus lk = linear_bulk_modulus(lim.relaxed);
-        row["K_beta1_linear"] = lk.ok ? lk.K : NAN;
-      } catch (const std::exception&) {
-        row["K_beta1_linear"] = NAN;
-      }
-      row["nu_beta1"] = nu_a;
-      row["C_star_beta1"] = lim.row["C_star"];
-      row["p_beta1"] = lim.row["p"];
+      const json lim = flatten(relax_and_measure(st, a_only, P.dnu / nu, tag + " A only", nullptr).row);
+      row["K_beta1"] = lim["K"];
+      row["K_beta1_method"] = lim["K_method"];
+      if (lim.contains("K_linear_ok")) row["K_beta1_linear"] = lim["K_linear_ok"] == true ? lim["K_linear"] : json(NAN);
+      if (lim.contains("K_perturbation")) row["K_beta1_perturbation"] = lim["K_perturbation"];
+      row["nu_beta1"] = lim["nu"];
+      row["C_star_beta1"] = lim["C_star"];
+      row["p_beta1"] = lim["p"];
     }
     row["N_B_total"] = M.n_b;
     row["N_A_total"] = M.n_a;
@@ -369,6 +464,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     out.stage = "relaxed";
     for (auto& [k, v] : row.items())
       if (v.is_number()) out.attributes[k] = v.get<double>();
+      else if (v.is_boolean()) out.attributes[k] = v.get<bool>() ? 1.0 : 0.0;
     const std::string snap_path = (fs::path(outdir) / ("state_" + tag + ".h5")).string();
     write_snapshot(snap_path, out);
     write_xdmf(snap_path, out);  // so ParaView opens the snapshot

@@ -30,6 +30,33 @@ TEST(Config, EmptyFileIsThePapersReferenceCase) {
   EXPECT_DOUBLE_EQ(c.protocol.nu_states[0], 0.69);
   EXPECT_DOUBLE_EQ(c.protocol.nu_max, 0.82);
   EXPECT_EQ(c.sweep.n_b, (std::vector<int>{50, 400, 1500, 4000, 22500}));
+  // K by the paper's perturbation (agrees with linear response and is faster on the protocol's
+  // states, docs/equilibrium.md section 8), the linear-response K beside it
+  EXPECT_EQ(c.protocol.bulk_modulus, "perturbation");
+  EXPECT_TRUE(c.protocol.bulk_modulus_crosscheck);
+  EXPECT_FALSE(c.protocol.accept_polished);
+}
+
+TEST(Config, BulkModulusMethodAndPolishAreReadAndValidatedByName) {
+  const RunConfig c = parse_config(
+      "[protocol]\nbulk_modulus = \"linear\"\nbulk_modulus_crosscheck = false\naccept_polished = true\n");
+  EXPECT_EQ(c.protocol.bulk_modulus, "linear");
+  EXPECT_FALSE(c.protocol.bulk_modulus_crosscheck);
+  EXPECT_TRUE(c.protocol.accept_polished);
+  EXPECT_EQ(parse_config("[protocol]\nbulk_modulus = \"perturbation\"\n").protocol.bulk_modulus, "perturbation");
+  const std::string e = error_of("[protocol]\nbulk_modulus = \"energy\"\n");
+  EXPECT_NE(e.find("protocol.bulk_modulus"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"linear\" or \"perturbation\""), std::string::npos) << e;
+  EXPECT_NE(error_of("[protocol]\nbulk_modulus = 1\n").find("protocol.bulk_modulus"), std::string::npos);
+  EXPECT_NE(error_of("[protocol]\naccept_polished = \"yes\"\n").find("protocol.accept_polished"), std::string::npos);
+  EXPECT_NE(error_of("[protocol]\nbulk_modulus_crosscheck = 1\n").find("protocol.bulk_modulus_crosscheck"),
+            std::string::npos);
+  // a run records them, so a resumed run with another method is refused (config.toml differs)
+  const std::string t = to_toml(c);
+  EXPECT_NE(t.find("bulk_modulus = \"linear\""), std::string::npos);
+  EXPECT_NE(t.find("bulk_modulus_crosscheck = false"), std::string::npos);
+  EXPECT_NE(t.find("accept_polished = true"), std::string::npos);
+  EXPECT_EQ(to_toml(parse_config(t)), t);
 }
 
 TEST(Config, SizeRatioFollowsEqRadiusratio) {

@@ -119,6 +119,10 @@ TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
   EXPECT_GT(r["C_star"].get<double>(), 6.0);   // dense, well above isostatic
   EXPECT_GT(r["K"].get<double>(), 0.0);
   EXPECT_NEAR(r["K"].get<double>(), r["K_AA"].get<double>() + r["K_AB"].get<double>() + r["K_BB"].get<double>(), 1e-9);
+  // K is the paper's perturbation K by default, and the table says so; the linear one beside it
+  EXPECT_EQ(r["K_method"], "perturbation");
+  EXPECT_EQ(r["K"].get<double>(), r["K_perturbation"].get<double>());
+  EXPECT_NEAR(r["K_linear"].get<double>() / r["K"].get<double>(), 1.0, 0.05);
   EXPECT_GT(r["nu_c"].get<double>(), 0.60);
   EXPECT_LT(r["nu_c"].get<double>(), 0.70);
   for (const char* f : {"states.csv", "pv.csv", "run.json", "config.toml", "state_nu0.8000.h5", "state_nu0.8000.json"})
@@ -136,5 +140,6 @@ TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
   const auto back = read_rows_csv((dir / "states.csv").string());
   ASSERT_EQ(back.size(), 1u);
   EXPECT_NEAR(back[0]["K"].get<double>(), r["K"].get<double>(), 1e-9 * std::abs(r["K"].get<double>()));
+  EXPECT_EQ(back[0]["K_method"], "perturbation");
   fs::remove_all(dir);
 }
