@@ -1,0 +1,46 @@
+// granmix modulus SNAPSHOT.h5 [--config CONFIG.toml] [--method linear|perturbation|both]
+// Bulk modulus of a relaxed snapshot by the run's own code (bulk_modulus_columns): the
+// linear-response K, the paper's perturbation K, or both with each method's wall time. JSON on
+// the last line.
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "command.hpp"
+#include "granmix/config.hpp"
+#include "granmix/run.hpp"
+#include "granmix/snapshot.hpp"
+
+namespace granmix::cli {
+namespace {
+
+Register reg("modulus", "Bulk modulus of a relaxed snapshot: linear response, the paper's perturbation, or both",
+             [](CLI::App& app) {
+  struct Opt { std::string snap, cfg, method = "both"; };
+  auto o = std::make_shared<Opt>();
+  app.add_option("snapshot", o->snap, "HDF5 snapshot of a relaxed state (e.g. a run's state_nu*.h5)")->required();
+  app.add_option("--config", o->cfg, "TOML configuration whose [protocol] gives dnu, the relaxation and the detector "
+                                     "(default: the defaults of docs/user-guide.md)");
+  app.add_option("--method", o->method, "linear | perturbation | both (default both)")
+      ->check(CLI::IsMember({"linear", "perturbation", "both"}));
+  return [o] {
+    RunConfig cfg = o->cfg.empty() ? parse_config("") : load_config(o->cfg);
+    cfg.protocol.bulk_modulus = o->method == "both" ? "linear" : o->method;
+    cfg.protocol.bulk_modulus_crosscheck = o->method == "both";
+    const Snapshot s = read_snapshot(o->snap);
+    nlohmann::json out = bulk_modulus_columns(cfg, s);
+    if (o->method == "both" && out.contains("K_linear") && out.contains("K_perturbation"))
+      out["K_rel_difference"] =
+          (out["K_perturbation"].get<double>() - out["K_linear"].get<double>()) / out["K_linear"].get<double>();
+    out["particles"] = s.size();
+    out["snapshot"] = o->snap;
+    for (auto& [k, v] : out.items())  // JSON numbers must be finite
+      if (v.is_number_float() && !std::isfinite(v.get<double>())) v = nullptr;
+    std::cout << out.dump() << std::endl;
+  };
+}, 45);
+
+}  // namespace
+}  // namespace granmix::cli
