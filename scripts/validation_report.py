@@ -85,6 +85,10 @@ def main():
 
     # ---- K(beta) per nu (Fig. bulkvskappa)
     print("## Bulk modulus K(beta) (Fig. bulkvskappa)\n")
+    # column K is the method of protocol.bulk_modulus, named in K_method; tables from before
+    # that column were all made with the paper's perturbation
+    methods = sorted({r.get("K_method") if isinstance(r.get("K_method"), str) else "perturbation" for r in rows})
+    print(f"K by: {', '.join(methods)} (column K_method; empty = perturbation, the tables before it).\n")
     print("| nu | " + " | ".join(f"N_B={n}" for n in nbs) + " | K(beta=1) | max K / K(mono) | paper |")
     print("|---" * (len(nbs) + 4) + "|")
     for nu in nus:
