@@ -127,7 +127,17 @@ class HGrid final : public Detector {
   // Groups particles into levels: level 0 holds the largest radii; a radius joins the current
   // level while r_max_level / r <= max_level_ratio.
   void classify(std::span<const double> r) {
-    std::vector<double> sorted(r.begin(), r.end());
+    // distinct radii, descending: one O(N) pass while there are few (the paper's bidisperse
+    // mixtures have two), a sort of all radii only for polydisperse packings
+    std::vector<double>& sorted = distinct_;
+    sorted.clear();
+    constexpr std::size_t kFew = 16;
+    for (double v : r) {
+      if (std::find(sorted.begin(), sorted.end(), v) != sorted.end()) continue;
+      sorted.push_back(v);
+      if (sorted.size() > kFew) break;
+    }
+    if (sorted.size() > kFew) sorted.assign(r.begin(), r.end());
     std::sort(sorted.begin(), sorted.end(), std::greater<>());
     sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
     if (!(sorted.back() > 0) || !std::isfinite(sorted.front()))
@@ -248,6 +258,7 @@ class HGrid final : public Detector {
   HGridOptions opt_;
   bool single_;
   std::vector<Level> levels_;
+  std::vector<double> distinct_;  // scratch of classify()
 };
 
 }  // namespace
