@@ -346,7 +346,17 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
   const std::string cfg_text = to_toml(run_cfg);
   const std::string cfg_path = (fs::path(outdir) / "config.toml").string();
   if (fs::exists(cfg_path)) {
-    if (read_text(cfg_path) != cfg_text)
+    // compare as parsed by this build: keys added since the run was started take their
+    // defaults, so a newer binary resumes an older run of the same configuration
+    std::string old_text;
+    try {
+      RunConfig old = parse_config(read_text(cfg_path), cfg_path);
+      old.sweep = SweepConfig{};
+      old_text = to_toml(old);
+    } catch (const std::exception&) {
+      old_text.clear();  // unreadable by this build: not the same configuration
+    }
+    if (old_text != cfg_text)
       throw std::runtime_error("output directory " + outdir +
                                " holds a run with a different configuration: use another --out or delete it");
   } else {

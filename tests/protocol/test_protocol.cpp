@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -132,6 +134,20 @@ TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
   const auto rows2 = run_protocol(c, dir.string(), RunOptions{false, ""});
   EXPECT_EQ(fs::last_write_time(dir / "state_nu0.8000.json"), t0);
   EXPECT_DOUBLE_EQ(rows2[0]["K"].get<double>(), r["K"].get<double>());
+  // a run started by an older build, whose config.toml lacks keys added since (they take
+  // their defaults), is the same configuration and resumes
+  {
+    std::ifstream in(dir / "config.toml");
+    std::string text((std::istreambuf_iterator<char>(in)), {}), kept, line;
+    std::istringstream ls(text);
+    while (std::getline(ls, line))
+      if (line.rfind("accept_polished", 0) != 0 && line.rfind("bulk_modulus", 0) != 0) kept += line + "\n";
+    ASSERT_NE(kept, text) << "the test should drop keys";
+    std::ofstream(dir / "config.toml") << kept;
+  }
+  const auto rows3 = run_protocol(c, dir.string(), RunOptions{false, ""});
+  EXPECT_EQ(fs::last_write_time(dir / "state_nu0.8000.json"), t0);
+  EXPECT_DOUBLE_EQ(rows3[0]["K"].get<double>(), r["K"].get<double>());
   // a different configuration in the same directory is refused
   RunConfig other = c;
   other.mixture.seed = 2;
