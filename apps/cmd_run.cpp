@@ -74,9 +74,13 @@ Register reg_run("run", "The paper's protocol for one mixture (resumes an interr
 
 Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep]; resumable", [](CLI::App& app) {
   auto o = add_common_options(app, "TOML configuration with a [sweep] section");
-  return [o] {
+  auto combine = std::make_shared<bool>(false);
+  app.add_flag("--combine-only", *combine,
+               "start no run: combine the finished runs of the grid into DIR/states.csv (partial results)");
+  return [o, combine] {
     RunOptions ro;
     ro.progress = !o->quiet;
+    ro.combine_only = *combine;
     run_sweep(load_config(o->cfg), o->out, self_exe(), ro);
     finish(read_rows_csv((std::filesystem::path(o->out) / "states.csv").string()), o->out);
   };

@@ -31,6 +31,9 @@ struct RunOptions {
   /// protocol.accept_polished = true is refused.
   using Certifier = std::function<CertifyResult(const Snapshot&, bool)>;
   Certifier certify;
+  /// Sweep only: start no run, combine the finished runs of the grid into states.csv (partial
+  /// results of a sweep that is still running elsewhere, or of a grid only partly computed).
+  bool combine_only = false;
 };
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,

@@ -29,19 +29,21 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
     std::string dir;
   };
   std::vector<Job> todo, all;
+  std::size_t finished = 0;
   for (int nb : cfg.sweep.n_b)
     for (auto seed : cfg.sweep.seeds) {
       const std::string dir = (fs::path(outdir) / "runs" / ("nb" + std::to_string(nb) + "_seed" + std::to_string(seed))).string();
       all.push_back({nb, seed, dir});
-      if (!fs::exists(fs::path(dir) / "states.csv")) todo.push_back(all.back());
+      if (fs::exists(fs::path(dir) / "states.csv")) ++finished;
+      else if (!opt.combine_only) todo.push_back(all.back());
     }
   // longest first: the cost grows with n_b (more particles and a smaller time step)
   const bool longest_first = cfg.sweep.order == "longest-first";
   std::stable_sort(todo.begin(), todo.end(),
                    [&](const Job& a, const Job& b) { return longest_first ? a.n_b > b.n_b : a.n_b < b.n_b; });
   const bool tty = opt.progress && ::isatty(STDERR_FILENO);
-  std::fprintf(stderr, "sweep: %zu runs, %zu finished, %zu to do, %d at a time\n", all.size(), all.size() - todo.size(),
-               todo.size(), cfg.sweep.jobs);
+  std::fprintf(stderr, "sweep: %zu runs, %zu finished, %zu to do, %d at a time%s\n", all.size(), finished, todo.size(),
+               cfg.sweep.jobs, opt.combine_only ? " (--combine-only: none started)" : "");
   std::map<pid_t, Job> running;
   std::size_t next = 0, done = 0, failed = 0;
   const auto t0 = std::chrono::steady_clock::now();
