@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # The paper-scale validation sweep in resumable pieces (docs/validation.md). Each piece is one
-# `granmix sweep` call; kill it at any moment and rerun: finished runs are kept. After each
-# piece the combined table is copied to docs/data/paper/states.csv (commit it).
-#   bash bench/validation/run_paper.sh [OUT=runs/paper]
+# `granmix sweep` call; kill it at any moment and rerun: finished runs are kept. At the end the
+# finished runs of both seeds are tabled into docs/data/paper/states.csv (commit it).
+#   bash bench/validation/run_paper.sh [OUT=runs/paper]      (GRANMIX=path/to/granmix)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-runs/paper}
-G=build/release/granmix
+G=${GRANMIX:-build/release/granmix}
 mkdir -p docs/data/paper
-# 1. both seeds up to N_B = 4000, cheapest first (about an hour on 2 cores)
+# 1. both seeds up to N_B = 4000, cheapest first (about 1.5 hours on 2 cores)
 $G sweep examples/paper-seed2.toml --out "$out"
-cp "$out/states.csv" docs/data/paper/states_seed12_upto4000.csv
-# 2. the whole N_B range, seed 1 (the large N_B: hours)
+# 2. the whole N_B range, seed 1 (N_B = 22500 alone takes about 1.5 hours)
 $G sweep examples/paper.toml --out "$out"
+# 3. one table of every finished run, both seeds
+sed -e 's/^seeds = .*/seeds = [1, 2]/' examples/paper.toml > "$out/all.toml"
+$G sweep "$out/all.toml" --out "$out" --combine-only
 cp "$out/states.csv" docs/data/paper/states.csv
+/usr/bin/python3 scripts/sweep_timing.py "$out" --csv docs/data/paper/timings.csv

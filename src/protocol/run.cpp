@@ -8,6 +8,7 @@
 #include "granmix/run.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -159,6 +160,13 @@ json relax_json(const RelaxResult& r, double tc) {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// CPU seconds of this process so far (all threads).
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 std::size_t count_overlaps(System& sys) {
@@ -371,11 +379,15 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     throw std::runtime_error("protocol.accept_polished = true needs the KINSOL equilibrium certificate, and this "
                              "granmix was built without SUNDIALS (GRANMIX_WITH_SUNDIALS=OFF)");
   Stages st(cfg, {&progress, &pv});
-  json timings = json::object();
-  auto lap = [&, t = std::chrono::steady_clock::now()](const std::string& name) mutable {
+  // wall and CPU seconds per stage: on a shared machine the CPU time is the honest cost
+  json timings = json::object(), cpu_timings = json::object();
+  auto lap = [&, t = std::chrono::steady_clock::now(), c = process_cpu_s()](const std::string& name) mutable {
     const auto now = std::chrono::steady_clock::now();
+    const double cnow = process_cpu_s();
     timings[name] = std::chrono::duration<double>(now - t).count();
+    cpu_timings[name] = cnow - c;
     t = now;
+    c = cnow;
   };
   const fs::path ck = fs::path(outdir) / "checkpoint";
   std::vector<double> nus = P.nu_states;
@@ -491,6 +503,8 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
             {"t_c_AA", st.tc_aa},
             {"unloading", unloaded},
             {"timings_s", timings},
+            {"cpu_timings_s", cpu_timings},
+            {"cpu_s", process_cpu_s()},
             {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
   write_file_atomically((fs::path(outdir) / "run.json").string(), info.dump(1));
   return rows;

@@ -129,6 +129,14 @@ TEST(Run, SmallRunEndToEndAndResumeKeepsFinishedWork) {
   EXPECT_LT(r["nu_c"].get<double>(), 0.70);
   for (const char* f : {"states.csv", "pv.csv", "run.json", "config.toml", "state_nu0.8000.h5", "state_nu0.8000.json"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
+  {
+    // run.json records wall and CPU time per stage
+    std::ifstream in(dir / "run.json");
+    const auto info = nlohmann::json::parse(in);
+    EXPECT_GT(info["cpu_timings_s"]["load_unload_s"].get<double>(), 0.0);
+    EXPECT_GT(info["timings_s"]["load_unload_s"].get<double>(), 0.0);
+    EXPECT_GE(info["cpu_s"].get<double>(), info["cpu_timings_s"]["load_unload_s"].get<double>());
+  }
   // a second run with the same config reads the finished state instead of recomputing it
   const auto t0 = fs::last_write_time(dir / "state_nu0.8000.json");
   const auto rows2 = run_protocol(c, dir.string(), RunOptions{false, ""});
