@@ -34,7 +34,7 @@ def main():
         na = int(re.search(r"n_a = (\d+)", cfg).group(1)) if "n_a =" in cfg else 1000
         phi = float(re.search(r"phi = ([0-9.eE+-]+)", cfg).group(1)) if "phi =" in cfg else 0.05
         nb = int(m.group(1))
-        ratio = (phi / (1 - phi) * na / nb) ** (1 / 3)
+        ratio = (phi * na / nb) ** (1 / 3)  # Eq. radiusratio: Phi = N_B r_B^3 / (N_A r_A^3)
         states = sum(v for k, v in t.items() if k.startswith("state_"))
         rows.append({"n_b": nb, "seed": int(m.group(2)), "r_ratio": ratio, "particles": na + nb,
                      "prepare_s": t.get("prepare_s"), "load_unload_s": t.get("load_unload_s"),
