@@ -100,9 +100,10 @@ def measure_static(args, tmp, wl, nsteps, rnd):
                 "cpu_ns": (a["process_cpu"] - z["process_cpu"]) * 1e9 / (a["steps"] * a["atoms"]),
                 "cpu_percent": a["cpu_percent"], "rebuilds": a["rebuilds"]}
         else:
-            out, cpu, _ = run([args.granmix, "step", h5, "--steps", str(nsteps)], tmp)
+            skin = ["--skin", str(args.granmix_skin)] if args.granmix_skin is not None else []
+            out, cpu, _ = run([args.granmix, "step", h5, "--steps", str(nsteps)] + skin, tmp)
             j = granmix_json(out)
-            _, cpu0, _ = run([args.granmix, "step", h5, "--steps", "0"], tmp)
+            _, cpu0, _ = run([args.granmix, "step", h5, "--steps", "0"] + skin, tmp)
             res["granmix"] = {
                 "ns": j["ns_per_particle_step"],
                 "cpu_ns": (cpu - cpu0) * 1e9 / (nsteps * j["particles"]),
@@ -169,6 +170,9 @@ def main():
     ap.add_argument("--no-compress", action="store_true")
     ap.add_argument("--only", choices=["W1", "W2"])
     ap.add_argument("--keep", action="store_true", help="keep the temporary directory (logs)")
+    ap.add_argument("--granmix-skin", type=float,
+                    help="Verlet skin of granmix step in units of r_min (default: granmix's 0.4; "
+                         "LAMMPS' peer settings use 0.2: pass 0.2 for equal list settings; static runs only)")
     args = ap.parse_args()
     args.granmix = os.path.abspath(args.granmix or os.path.join(args.build, "granmix"))
     args.bench_compress = os.path.abspath(args.bench_compress or os.path.join(args.build, "bench", "bench_compress"))
