@@ -29,6 +29,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
   auto fire_tol = std::make_shared<double>(0.0);
   auto no_modulus = std::make_shared<bool>(false);
   auto strict = std::make_shared<bool>(false);
+  auto no_loads = std::make_shared<bool>(false);
   auto lr_solver = std::make_shared<std::string>("auto");
   app.add_option("snapshot", *snap, "HDF5 snapshot")->required();
   app.add_option("--residual-tol", opt->residual_tol, "pass needs max|F_i|/<|f_c|> below this (default 1e-6)");
@@ -45,6 +46,8 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
   app.add_option("--polish", *polish, "write the Newton-polished state (with the certificate attributes) here");
   app.add_flag("--no-modulus", *no_modulus, "skip the linear-response bulk modulus");
   app.add_flag("--strict", *strict, "exit non-zero when the state does not pass");
+  app.add_flag("--no-rattler-loads", *no_loads,
+               "leave the forces of the rattlers' contacts out of the non-rattlers' balance (the earlier certificate)");
   return [=] {
     Snapshot s = read_snapshot(*snap);
     nlohmann::json out;
@@ -59,6 +62,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
       s = sys.snapshot();
     }
     CertificateOptions co = *opt;
+    co.newton.rattler_loads = !*no_loads;
     co.keep_positions = !polish->empty();
     const Certificate c = certify_equilibrium(s, co);
     out.update({{"passes", c.passes},
@@ -73,6 +77,8 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
                 {"mean_overlap", num(c.mean_overlap)},
                 {"kinetic_ratio", num(c.kinetic_ratio)},
                 {"rattler_force", num(c.rattler_force)},
+                {"rattler_load", num(c.rattler_load)},
+                {"rattler_load_mean", num(c.rattler_load_mean)},
                 {"particles", c.particles},
                 {"non_rattlers", c.non_rattlers},
                 {"contacts", c.contacts},

@@ -49,6 +49,12 @@ struct NewtonOptions {
   /// Fill-reducing ordering of KLU: "amd" (symmetric, the right one for a stiffness matrix)
   /// or "colamd" (KLU's default).
   std::string klu_ordering = "amd";
+  /// Add the forces of the contacts with rattlers on the non-rattlers
+  /// (ContactNetwork::rattler_load) as fixed external loads, both in residual_before and in
+  /// the solved balance (there minus their mean, which the non-rattlers cannot balance with
+  /// the translation pinned). Off: the bonds alone (the earlier certificate, under which a state
+  /// balanced with its rattler contacts looked unbalanced by about the rattler force).
+  bool rattler_loads = true;
 };
 
 struct NewtonResult {
@@ -61,8 +67,10 @@ struct NewtonResult {
   long jacobian_evals = 0;         ///< Jacobian assemblies (klu) or preconditioner setups (pcg)
   long linear_iterations = 0;      ///< PCG iterations in all (pcg only)
   std::string linear_solver;       ///< "klu" or "pcg", as used
-  double residual_before = 0.0;    ///< max |F_i| / <|f_c|> at u = 0
-  double residual_after = 0.0;     ///< the same at the solution
+  double residual_before = 0.0;    ///< max |F_i + L_i| / <|f_c|> at u = 0 (L: rattler loads, if on)
+  double residual_after = 0.0;     ///< max |F_i + L_i - <L>| / <|f_c|> at the solution (the solved balance)
+  double rattler_load = 0.0;       ///< max_i |L_i| / <|f_c|> (0 with rattler_loads off)
+  double load_mean = 0.0;          ///< |<L>| / <|f_c|>, the unbalanceable uniform part left out of the solve
   double ftol_used = 0.0;          ///< max(ftol, rounding floor)
   double correction = 0.0;         ///< max_i |u_i - <u>| / <delta>, rigid translation removed
   std::size_t bonds_opened = 0;    ///< bonds whose overlap is negative at the solution
@@ -98,14 +106,18 @@ struct Certificate {
   std::string kinsol_flag_name;
   long iterations = 0;             ///< Newton iterations
   long linear_iterations = 0;      ///< PCG iterations in all (0 with KLU)
-  double residual_before = 0.0;    ///< max |F_i| / <|f_c|> of the input (non-rattlers, elastic forces)
-  double residual_after = 0.0;     ///< the same after the Newton solve
+  /// max |F_i| / <|f_c|> of the input over the non-rattlers, elastic forces of all their
+  /// contacts (those with rattlers as fixed loads; NewtonOptions::rattler_loads)
+  double residual_before = 0.0;
+  double residual_after = 0.0;     ///< the solved balance after the Newton solve (NewtonResult::residual_after)
   double correction = 0.0;         ///< max |u| / <delta> (rigid translation removed)
   double newton_ftol = 0.0;        ///< the Newton tolerance used (NewtonResult::ftol_used)
   double mean_overlap = 0.0;       ///< m, <delta> over the non-rattler contacts
   double mean_force = 0.0;         ///< N, <|f_c|> = k <delta>
   double kinetic_ratio = 0.0;      ///< E_kin / E_pot of the input (0 without velocities)
   double rattler_force = 0.0;      ///< largest k delta in a contact with a rattler / <|f_c|>
+  double rattler_load = 0.0;       ///< largest summed rattler load on one non-rattler / <|f_c|> (NewtonResult)
+  double rattler_load_mean = 0.0;  ///< |<L>| / <|f_c|> (NewtonResult::load_mean)
   std::size_t particles = 0;
   std::size_t non_rattlers = 0;
   std::size_t contacts = 0;        ///< contacts among non-rattlers (each once)

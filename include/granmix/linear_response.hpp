@@ -39,6 +39,12 @@ struct ContactNetwork {
   std::size_t input_contacts = 0;       ///< all contacts of the input (rattlers included)
   std::size_t rattler_contacts = 0;     ///< contacts that touch at least one rattler
   double rattler_force_max = 0.0;       ///< N, largest elastic force k delta in those contacts
+  /// N, per non-rattler (local index): the summed elastic force k delta n of its contacts with
+  /// rattlers in the reference state. The equilibrium certificate adds it to the bond forces as
+  /// a fixed external load (granmix/equilibrium.hpp, NewtonOptions::rattler_loads): the relaxed
+  /// state was balanced with these contacts, and rattlers do not move in the solve.
+  /// network_forces and the linear response do not use it.
+  std::vector<Vec3> rattler_load;
 
   std::size_t size() const { return particle.size(); }
   /// Mean overlap <delta> of the bonds in the reference state (m); 0 without bonds.
@@ -56,7 +62,8 @@ ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> posit
 ContactNetwork build_contact_network(const Snapshot& s, int min_contacts = 4, const std::string& detector = "hgrid");
 
 /// The same network after a uniform affine scaling x -> s x of the box and of every
-/// reference position and branch vector (a volumetric strain eps_v = 3 ln s).
+/// reference position and branch vector (a volumetric strain eps_v = 3 ln s). rattler_load is
+/// copied unchanged.
 ContactNetwork scaled_network(const ContactNetwork& net, double s);
 
 /// Net elastic force F_a = sum_bonds (+-) k (rest - |d|) d/|d| on every non-rattler (N) at

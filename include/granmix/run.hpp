@@ -20,6 +20,9 @@ struct CertifyResult {
   std::map<std::string, double> columns;
   /// The Newton-polished positions (snapshot order), when asked for and the solve converged.
   std::vector<Vec3> polished;
+  /// The state failed on a check that a tighter relaxation can cure (the input residual or the
+  /// Newton correction); the runner then relaxes it further (RunOptions::relax_further).
+  bool relax_further = false;
 };
 
 struct RunOptions {
@@ -31,6 +34,11 @@ struct RunOptions {
   /// protocol.accept_polished = true is refused.
   using Certifier = std::function<CertifyResult(const Snapshot&, bool)>;
   Certifier certify;
+  /// A state whose certificate asks to be relaxed further (CertifyResult::relax_further) is
+  /// relaxed again by FIRE with a 10x tighter force tolerance (relax_force_tol / 10, then / 100,
+  /// ...) and certified again, at most this many times (0: never). The row records eq_attempts
+  /// (certificates made) and eq_further_steps (FIRE steps of the further relaxations).
+  int relax_further = 2;
   /// Sweep only: start no run, combine the finished runs of the grid into states.csv (partial
   /// results of a sweep that is still running elsewhere, or of a grid only partly computed).
   bool combine_only = false;

@@ -69,6 +69,7 @@ ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> x, st
       net.particle.push_back(std::uint32_t(i));
       net.x0.push_back(xw[i]);
     }
+  net.rattler_load.assign(net.particle.size(), Vec3{});
   for (const Contact& c : contacts) {
     if (keep[c.i] && keep[c.j]) {
       ContactNetwork::Bond b;
@@ -81,6 +82,17 @@ ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> x, st
     } else {
       ++net.rattler_contacts;
       net.rattler_force_max = std::max(net.rattler_force_max, k * c.overlap);
+      // the force of a rattler on a non-rattler neighbour: k delta along the branch vector
+      // from the rattler to it (repulsive)
+      if (keep[c.i] || keep[c.j]) {
+        const Vec3 d = net.box.minimum_image(xw[c.i] - xw[c.j]);  // from j to i
+        const double l = norm(d);
+        if (l > 0) {
+          const Vec3 f = (k * c.overlap / l) * d;  // force on i
+          if (keep[c.i]) net.rattler_load[std::size_t(net.local[c.i])] += f;
+          else net.rattler_load[std::size_t(net.local[c.j])] -= f;
+        }
+      }
     }
   }
   return net;

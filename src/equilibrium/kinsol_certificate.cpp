@@ -83,6 +83,8 @@ struct Problem {
   double fbar;   // <|f_c|>, N
   std::vector<Vec3> u;
   std::vector<Vec3> F;
+  /// fixed external force per particle (N): the rattler loads minus their mean (empty: none)
+  std::vector<Vec3> load;
   std::string last_error;
   // matrix-free Jacobian: per bond n, (k + g)/k and g/k with g = f/l, at the current iterate
   struct Lin {
@@ -93,6 +95,18 @@ struct Problem {
   std::vector<Eigen::Matrix3d> block_inv;  // block-Jacobi preconditioner (particles 1..n-1)
   long linear_setups = 0;
 
+  /// F = bond forces + the fixed loads at the current u
+  void forces() {
+    network_forces(*net, u, F);
+    for (std::size_t p = 0; p < load.size(); ++p) F[p] += load[p];
+  }
+  /// max_a |F_a| / <|f_c|> at the current u (all particles, the pinned one included)
+  double residual() {
+    forces();
+    double m = 0.0;
+    for (const auto& f : F) m = std::max(m, norm(f));
+    return m / fbar;
+  }
   void unpack(const double* y) {
     u[0] = {};
     for (std::size_t p = 1; p < u.size(); ++p) {
@@ -159,7 +173,7 @@ struct Problem {
 int kin_func(N_Vector yv, N_Vector gv, void* data) {
   auto* pb = static_cast<Problem*>(data);
   pb->unpack(N_VGetArrayPointer(yv));
-  network_forces(*pb->net, pb->u, pb->F);
+  pb->forces();
   double* g = N_VGetArrayPointer(gv);
   const double inv = -1.0 / pb->fbar;
   for (std::size_t p = 1; p < pb->F.size(); ++p)
@@ -253,7 +267,29 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   pb.u.assign(n, Vec3{});
   pb.F.assign(n, Vec3{});
   if (!(pb.delta > 0)) throw std::invalid_argument("solve_force_balance: mean overlap must be > 0");
-  res.residual_before = network_residual(net, pb.u);
+  // The rattlers' contacts with non-rattlers enter as fixed external loads L_a: the relaxed
+  // state was balanced with them (FIRE sees every contact), so leaving them out makes a
+  // well-relaxed state look unbalanced by about the rattler force. The input residual uses
+  // the loads as they are (it is the full contact law's force on each non-rattler). The
+  // Jacobian does not change (the loads are fixed: rattlers do not move and the stiffness of
+  // their contacts is left out, as before). Their sum is minus the rattlers' own net force and
+  // cannot be balanced by the non-rattlers with the translation pinned (sum_a F_a = sum_a L_a
+  // for any u); KINSOL therefore solves with L_a - <L>, the least-squares projection onto
+  // balanceable loads, and the uniform remainder |<L>| is reported (load_mean).
+  if (opt.rattler_loads && net.rattler_load.size() == n) {
+    Vec3 mean{};
+    for (const auto& l : net.rattler_load) {
+      mean += l;
+      res.rattler_load = std::max(res.rattler_load, norm(l) / pb.fbar);
+    }
+    mean = mean / double(n);
+    res.load_mean = norm(mean) / pb.fbar;
+    pb.load = net.rattler_load;
+    res.residual_before = pb.residual();
+    for (auto& l : pb.load) l -= mean;
+  } else {
+    res.residual_before = pb.residual();
+  }
 
   const sunindextype dim = sunindextype(3 * (n - 1));
   KinsolObjects k;
@@ -337,7 +373,7 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
     res.function_evals += fe;
     res.linear_iterations += li;
     pb.unpack(N_VGetArrayPointer(k.y));
-    res.residual_after = network_residual(net, pb.u);
+    res.residual_after = pb.residual();
     const bool ok = res.flag == KIN_SUCCESS || res.flag == KIN_INITIAL_GUESS_OK || res.flag == KIN_STEP_LT_STPTOL;
     if (!ok || !(res.residual_after > res.ftol_used) || attempt == 3) break;
     fnormtol *= std::max(0.01, 0.5 * res.ftol_used / res.residual_after);
@@ -387,6 +423,10 @@ RunOptions::Certifier kinsol_certifier(CertificateOptions opt) {
     Certificate c = certify_equilibrium(s, o);
     CertifyResult r;
     r.columns = c.attributes("eq_");
+    // what a tighter relaxation can cure: the input residual or the Newton correction (which
+    // shrinks with the residual); not a missing network or a kinetic energy
+    r.relax_further = !c.passes && c.contacts > 0 &&
+                      (!(c.residual_before < o.residual_tol) || !(c.correction < o.correction_tol));
     if (want_polished && c.converged) r.polished = std::move(c.positions);
     return r;
   };
@@ -405,6 +445,7 @@ std::map<std::string, double> Certificate::attributes(const std::string& p) cons
       {p + "mean_overlap", mean_overlap},
       {p + "kinetic_ratio", kinetic_ratio},
       {p + "rattler_force", rattler_force},
+      {p + "rattler_load", rattler_load},
       {p + "non_rattlers", double(non_rattlers)},
       {p + "contacts", double(contacts)},
       {p + "contacts_opened", double(contacts_opened)},
@@ -451,6 +492,8 @@ Certificate certify_impl(const Snapshot& s, double kinetic_energy, const Certifi
   c.linear_iterations = nr.linear_iterations;
   c.residual_before = nr.residual_before;
   c.residual_after = nr.residual_after;
+  c.rattler_load = nr.rattler_load;
+  c.rattler_load_mean = nr.load_mean;
   c.correction = nr.correction;
   c.newton_ftol = nr.ftol_used;
 

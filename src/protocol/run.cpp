@@ -133,15 +133,18 @@ struct Stages {
     c.check_every = tc_aa;
     return c;
   }
+  FireOptions fire_options(const Driver& d, double residual_tol) const {
+    FireOptions fo;
+    fo.residual_tol = residual_tol;
+    fo.max_steps = std::int64_t(cfg.protocol.relax_max_tc * tc_aa / d.dt());
+    fo.dt0 = 0.0;  // FIRE picks its own step (uniform masses in the minimisation)
+    return fo;
+  }
   RelaxResult relax(Driver& d, const std::string& stage) const {
     if (cfg.protocol.relax_method == "damped") return d.relax_damped(criteria(), stage);
     // FIRE minimises the elastic energy at fixed box (docs/equilibrium.md)
     System& sys = d.system();
-    FireOptions fo;
-    fo.residual_tol = cfg.protocol.relax_force_tol;
-    fo.max_steps = std::int64_t(cfg.protocol.relax_max_tc * tc_aa / d.dt());
-    fo.dt0 = 0.0;  // FIRE picks its own step (uniform masses in the minimisation)
-    const FireResult fr = fire_relax(sys, fo);
+    const FireResult fr = fire_relax(sys, fire_options(d, cfg.protocol.relax_force_tol));
     RelaxResult r;
     r.method = "fire";
     r.converged = fr.converged;
@@ -261,8 +264,10 @@ json modulus_columns(const Stages& st, const Snapshot& relaxed, double dnu_rel, 
 /// Certificate of the relaxed state `s`; with accept_polished, `s` becomes the Newton-polished
 /// state when the solve converged without a contact change between non-rattlers, and the
 /// eq_* columns are those of the state kept (the polish of the relaxed one: polish_*).
-void certify_state(const RunConfig& cfg, const RunOptions::Certifier& certify, Snapshot& s, json& row,
-                   const std::string& tag) {
+/// Returns whether the certificate asks for a further relaxation; `last` = no further one
+/// follows (only then a failure is warned about as final).
+bool certify_state(const RunConfig& cfg, const RunOptions::Certifier& certify, Snapshot& s, json& row,
+                   const std::string& tag, bool last) {
   const bool accept = cfg.protocol.accept_polished;
   CertifyResult c = certify(s, accept);
   if (accept) {
@@ -284,9 +289,11 @@ void certify_state(const RunConfig& cfg, const RunOptions::Certifier& certify, S
     }
   }
   for (const auto& [k, v] : c.columns) row[k] = v;
-  if (row.value("eq_passes", 0.0) != 1.0)
+  const bool failed = row.value("eq_passes", 0.0) != 1.0;
+  if (failed && (last || !c.relax_further))
     std::fprintf(stderr, "granmix: warning: state %s failed its equilibrium certificate (see eq_* columns)\n",
                  tag.c_str());
+  return failed && c.relax_further;
 }
 
 /// Relaxes `start`, certifies it (when `certify` is set), analyses it and measures K; returns
@@ -297,14 +304,36 @@ struct StateResult {
 };
 
 StateResult relax_and_measure(const Stages& st, const Snapshot& start, double dnu_rel, const std::string& tag,
-                              const RunOptions::Certifier* certify) {
+                              const RunOptions::Certifier* certify, int relax_further = 0) {
   System sys = st.make_system(start);
   Driver d = st.make_driver(sys);
   const RelaxResult r0 = st.relax(d, "relax " + tag);
   StateResult out;
   out.relaxed = sys.snapshot();
   json checks = json::object();
-  if (certify && *certify) certify_state(st.cfg, *certify, out.relaxed, checks, tag);
+  if (certify && *certify) {
+    // A state that fails on the residual or the correction is relaxed further by FIRE with a
+    // 10x tighter force tolerance each time and certified again (issue 4: "relaxed further or
+    // reported as failed"); the row keeps the last certificate and a warning if it still fails.
+    int attempts = 1;
+    std::int64_t further_steps = 0;
+    double tol = st.cfg.protocol.relax_force_tol;
+    for (;; ++attempts) {
+      checks = json::object();
+      const bool last = attempts > relax_further;
+      if (!certify_state(st.cfg, *certify, out.relaxed, checks, tag, last) || last) break;
+      tol /= 10;
+      const FireResult fr = fire_relax(sys, st.fire_options(d, tol));
+      further_steps += fr.steps;
+      std::fprintf(stderr,
+                   "granmix: state %s failed its equilibrium certificate; relaxed further by FIRE to %.0e "
+                   "(%lld steps, residual %.2e), certifying again\n",
+                   tag.c_str(), tol, static_cast<long long>(fr.steps), fr.residual);
+      out.relaxed = sys.snapshot();
+    }
+    checks["eq_attempts"] = attempts;
+    checks["eq_further_steps"] = further_steps;
+  }
   json& row = out.row;
   row = to_json_object(analyze_static(out.relaxed, st.cfg.protocol.detector));
   row.update(modulus_columns(st, out.relaxed, dnu_rel, tag));
@@ -450,7 +479,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       continue;
     }
     const Snapshot captured = read_snapshot((ck / ("unload_" + tag + ".h5")).string());
-    StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify);
+    StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
     json row = flatten(res.row);
     if (P.remove_fines_state) {
       // the beta -> 1 limit: every B removed from the relaxed packing, relaxed again (not

@@ -10,6 +10,8 @@
 #include "eq_helpers.hpp"
 #include "granmix/equilibrium.hpp"
 #include "granmix/fire.hpp"
+#include "granmix/detector.hpp"
+#include "granmix/linear_response.hpp"
 
 using namespace granmix;
 using namespace granmix::eqtest;
@@ -286,3 +288,57 @@ void timing_case(int n_a, int n_b, double nu, bool with_ldlt) {
 
 TEST(Certificate, DISABLED_Timing1050) { timing_case(1050, 0, 0.70, true); }
 TEST(Certificate, DISABLED_Timing1000A4000B) { timing_case(1000, 4000, 0.75, false); }
+
+TEST(Certificate, RattlerContactsEnterTheBalanceAsFixedLoads) {
+  // FIRE balances every particle with all its contacts, rattlers included; here a rattler
+  // presses on a non-rattler with 6e-7 <|f_c|>, six times FIRE's tolerance (1e-7)
+  const Snapshot s = jammed_packing(100, 200, 0.3, 0.70, 2, 1e-7, false);
+  CertificateOptions o;
+  o.residual_tol = 2e-7;  // twice what FIRE reached, below the rattler load
+  const Certificate with = certify_equilibrium(s, o);
+  o.newton.rattler_loads = false;
+  const Certificate without = certify_equilibrium(s, o);
+  ASSERT_GT(with.rattler_load, 4e-7);  // the premise of the test
+  EXPECT_TRUE(with.passes) << with.reason;
+  EXPECT_LT(with.residual_before, 1e-7);
+  EXPECT_LT(with.residual_after, 1e-10);
+  EXPECT_LT(with.rattler_load_mean, 1e-3 * with.rattler_load);
+  EXPECT_EQ(with.attributes().at("eq_rattler_load"), with.rattler_load);
+  // without the loads the same state looks unbalanced by about the rattler load
+  EXPECT_FALSE(without.passes);
+  EXPECT_NE(without.reason.find("force residual"), std::string::npos) << without.reason;
+  EXPECT_GT(without.residual_before, 0.8 * with.rattler_load);
+  EXPECT_EQ(without.rattler_load, 0.0);
+
+  // the input residual with the loads is the full contact law's: the engine's elastic forces
+  // on the non-rattlers (a wrong sign of the loads would double the force instead)
+  const ContactNetwork net = build_contact_network(s);
+  System sys(s);
+  elastic_force_residual(sys);  // leaves the elastic forces in sys.particles.force
+  double fmax = 0.0;
+  for (std::size_t k = 0; k < sys.particles.size(); ++k)
+    if (net.local[std::size_t(sys.particles.id[k])] >= 0) fmax = std::max(fmax, norm(sys.particles.force[k]));
+  EXPECT_NEAR(with.residual_before, fmax / with.mean_force, 1e-3 * with.residual_before);
+
+  // genuinely unbalanced: push the rattler of the largest rattler contact into its non-rattler
+  // neighbour by 0.1 <delta>; the neighbour now carries ~0.1 <|f_c|> more and the state fails
+  {
+    std::vector<Vec3> xw(s.size());
+    for (std::size_t i = 0; i < s.size(); ++i) xw[i] = s.box.wrap(s.position[i]);
+    auto det = make_detector("hgrid");
+    Contact best{0, 0, 0.0};
+    for (const auto& ct : find_contacts(*det, s.box, xw, s.radius))
+      if ((net.local[ct.i] < 0) != (net.local[ct.j] < 0) && ct.overlap > best.overlap) best = ct;
+    ASSERT_GT(best.overlap, 0.0);
+    const std::uint32_t rat = net.local[best.i] < 0 ? best.i : best.j, other = rat == best.i ? best.j : best.i;
+    const Vec3 d = s.box.minimum_image(xw[other] - xw[rat]);
+    Snapshot pushed = s;
+    pushed.position[rat] = xw[rat] + (0.1 * with.mean_overlap / norm(d)) * d;
+    CertificateOptions o2;
+    const Certificate c = certify_equilibrium(pushed, o2);
+    EXPECT_FALSE(c.passes);
+    EXPECT_GT(c.residual_before, 0.05);
+    EXPECT_NE(c.reason.find("force residual"), std::string::npos) << c.reason;
+    EXPECT_GT(c.rattler_load, 0.05);
+  }
+}

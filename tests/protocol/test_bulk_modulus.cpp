@@ -181,3 +181,85 @@ TEST(BulkModulus, AcceptPolishedReplacesTheRelaxedPositionsOnlyWhenThePolishIsCl
   }
   fs::remove_all(dir);
 }
+
+namespace {
+/// A certificate that fails (asking to be relaxed further) on its first `fail_times` calls.
+struct FailingCertifier {
+  int fail_times = 1;
+  bool ask_relax_further = true;
+  std::vector<Snapshot> seen;
+  RunOptions::Certifier hook() {
+    return [this](const Snapshot& s, bool) {
+      seen.push_back(s);
+      const bool fail = int(seen.size()) <= fail_times;
+      CertifyResult r;
+      r.columns = {{"eq_passes", fail ? 0.0 : 1.0}, {"eq_converged", 1.0}, {"eq_contacts_opened", 0.0},
+                   {"eq_contacts_closed", 0.0}, {"eq_residual_before", fail ? 3e-6 : 1e-9}};
+      r.relax_further = fail && ask_relax_further;
+      return r;
+    };
+  }
+};
+
+double elastic_residual(const Snapshot& s) {
+  System sys(s);
+  return elastic_force_residual(sys).ratio();
+}
+}  // namespace
+
+TEST(BulkModulus, AFailedCertificateIsRelaxedFurtherByFireAndCertifiedAgain) {
+  const fs::path dir = granmix::testing::fresh_temp_dir("granmix_test_relax_further");
+  const RunConfig c = granmix::testing::small_run_config();  // FIRE to relax_force_tol = 1e-6
+  const fs::path state = dir / "state_nu0.8000.h5";
+  auto run = [&](FailingCertifier& fake, int relax_further) {
+    fs::remove_all(dir);
+    RunOptions ro;
+    ro.progress = false;
+    ro.certify = fake.hook();
+    ro.relax_further = relax_further;
+    return run_protocol(c, dir.string(), ro).at(0);
+  };
+  // fails once: relaxed further to 1e-7, certified again, passes; the stored state is that one
+  {
+    FailingCertifier fake;
+    const auto row = run(fake, 2);
+    ASSERT_EQ(fake.seen.size(), 2u);
+    EXPECT_EQ(row.at("eq_attempts").get<int>(), 2);
+    EXPECT_GT(row.at("eq_further_steps").get<std::int64_t>(), 0);
+    EXPECT_EQ(row.at("eq_passes").get<double>(), 1.0);
+    const double r0 = elastic_residual(fake.seen[0]), r1 = elastic_residual(fake.seen[1]);
+    EXPECT_LT(r0, 1e-6);
+    EXPECT_GT(r0, 1e-7);  // FIRE stopped just below 1e-6 ...
+    EXPECT_LT(r1, 1e-7);  // ... and the further relaxation reached 10x tighter
+    const Snapshot kept = read_snapshot(state.string());
+    EXPECT_LT(max_distance(kept.box, kept.position, fake.seen[1].position), 1e-15);
+    EXPECT_NEAR(row.at("K_linear").get<double>(), linear_bulk_modulus(kept).K, 1e-12);  // measured on it
+  }
+  // always fails: two further relaxations (1e-7, 1e-8), then reported as failed
+  {
+    FailingCertifier fake;
+    fake.fail_times = 100;
+    const auto row = run(fake, 2);
+    ASSERT_EQ(fake.seen.size(), 3u);
+    EXPECT_EQ(row.at("eq_attempts").get<int>(), 3);
+    EXPECT_EQ(row.at("eq_passes").get<double>(), 0.0);
+    EXPECT_LT(elastic_residual(fake.seen[2]), 1e-8);
+  }
+  // a failure that relaxing cannot cure (relax_further not asked), or relax_further = 0: one certificate
+  {
+    FailingCertifier fake;
+    fake.ask_relax_further = false;
+    const auto row = run(fake, 2);
+    EXPECT_EQ(fake.seen.size(), 1u);
+    EXPECT_EQ(row.at("eq_attempts").get<int>(), 1);
+    EXPECT_EQ(row.at("eq_further_steps").get<std::int64_t>(), 0);
+    EXPECT_EQ(row.at("eq_passes").get<double>(), 0.0);
+  }
+  {
+    FailingCertifier fake;
+    const auto row = run(fake, 0);
+    EXPECT_EQ(fake.seen.size(), 1u);
+    EXPECT_EQ(row.at("eq_attempts").get<int>(), 1);
+  }
+  fs::remove_all(dir);
+}
