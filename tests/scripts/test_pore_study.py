@@ -5,13 +5,14 @@
     GRANMIX_EXE=build/.../granmix /usr/bin/python3 tests/scripts/test_pore_study.py   # + end to end
 
 The end-to-end test runs the study on the snapshots shipped in notebooks/data (N_B = 50 and
-2500, nu = 0.69 and 0.82, seed 1) with state JSON files rebuilt from notebooks/data/states.csv.
+one mixture, 4000 at present, nu = 0.69 and 0.82, seed 1) with state JSON files rebuilt from notebooks/data/states.csv.
 """
 import csv
 import glob
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -150,11 +151,15 @@ class EndToEnd(unittest.TestCase):
         states = self.table("states.csv")
         self.assertEqual(len(states), self.n)
         # the cached radii are those of `granmix pores --species A`
-        h5 = sorted(glob.glob(os.path.join(self.runs, "nb2500_seed1", "state_nu0.8200.h5")))[0]
+        # the mixture with the most fines among the shipped snapshots (notebooks/update_data.py)
+        shipped = glob.glob(os.path.join(self.runs, "nb*_seed1", "state_nu0.8200.h5"))
+        h5 = max(shipped, key=lambda p: int(re.search(r"nb(\d+)_seed", p).group(1)))
+        nb_big = re.search(r"nb(\d+)_seed", h5).group(1)
+        self.assertNotEqual(nb_big, "50", "the shipped data should hold a mixture snapshot")
         out = os.path.join(self.tmp.name, "p.csv")
         summary = json.loads(subprocess.run([exe, "pores", h5, "--species", "A", "--out", out],
                                             capture_output=True, text=True, check=True).stdout.splitlines()[-1])
-        row = [r for r in states if r["n_b"] == "2500" and abs(float(r["nu"]) - 0.82) < 1e-9][0]
+        row = [r for r in states if r["n_b"] == nb_big and abs(float(r["nu"]) - 0.82) < 1e-9][0]
         self.assertAlmostEqual(float(row["bodies_per_A"]), summary["bodies"] / 1000, places=4)
         self.assertAlmostEqual(float(row["body_q50"]), summary["body_radius"]["q50"] / summary["r_A"], places=4)
         self.assertAlmostEqual(float(row["throat_q90"]), summary["throat_radius"]["q90"] / summary["r_A"], places=4)
