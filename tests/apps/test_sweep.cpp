@@ -72,7 +72,9 @@ TEST(Sweep, GridRunsOnceResumesAfterAKillAndCombinesOnly) {
   ::waitpid(pid, &status, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the child run dies with its parent
   // a result file is either absent or complete, never half written
-  if (fs::exists(done12)) EXPECT_EQ(rows_in(done12), 1u);
+  if (fs::exists(done12)) {
+    EXPECT_EQ(rows_in(done12), 1u);
+  }
   EXPECT_EQ(fs::last_write_time(done6), t6) << "finished work is kept";
   ASSERT_EQ(sweep(cfg, out), 0);
   EXPECT_EQ(rows_in(done12), 1u);
