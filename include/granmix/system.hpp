@@ -29,6 +29,9 @@ struct SystemOptions {
   std::string detector = "hgrid";
   /// Verlet skin as a multiple of the smallest radius; 0 = detect every step.
   double skin_factor = 0.4;
+  /// Skin of the near list (NeighborList::near) as a fraction of the Verlet skin; the force
+  /// loop runs over the near list. 0 (or >= 1) disables it.
+  double near_fraction = 0.25;
   /// Re-sort particle storage by grid cell every this many list rebuilds (0 = never).
   int sort_every_rebuilds = 20;
 };

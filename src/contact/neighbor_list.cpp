@@ -5,12 +5,76 @@
 
 namespace granmix {
 
-NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin) : det_(std::move(det)), skin_(skin) {}
+NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double inner_fraction)
+    : det_(std::move(det)), skin_(skin), inner_fraction_(inner_fraction) {}
+
+namespace {
+// True while no pair can have closed `skin` since positions x0 in a box of edges L0: twice the
+// largest peculiar displacement plus the affine shrink of the longest cut-off below the skin.
+// `motion_sum` is the sum of the steppers' reported bounds (inf = unknown: check every particle).
+bool list_still_valid(const Box& box, const Particles& p, double skin, const std::vector<Vec3>& x0, const Vec3& L0,
+                      double max_cut, double motion_sum) {
+  const Vec3& L = box.lengths();
+  // Affine part: a pair at distance <= max_cut moves closer by at most max_cut (1 - L/L0).
+  double shrink = 0.0;
+  for (int k = 0; k < 3; ++k) shrink = std::max(shrink, 1.0 - L[k] / L0[k]);
+  const double budget = skin - max_cut * std::max(0.0, shrink);
+  if (!(budget > 0)) return false;
+  if (2.0 * motion_sum < budget) return true;  // no particle can have moved enough
+  const Vec3 s{L.x / L0.x, L.y / L0.y, L.z / L0.z};
+  const double lim2 = 0.25 * budget * budget;
+  const std::size_t n = p.size();
+  // Plain differences: the list caches each pair's periodic image, so a position that a
+  // caller wrapped since the build (a jump by L) must trigger a rebuild too.
+  for (std::size_t i = 0; i < n; ++i)
+    if (norm2(p.position[i] - cmul(x0[i], s)) > lim2) return false;
+  return true;
+}
+}  // namespace
+
+void NeighborList::build_near(const Box& box, const Particles& p) {
+  // the pairs of the outer list closer than r_i + r_j + inner skin, in the same rows
+  const std::size_t n = p.size();
+  const double s_in = inner_skin();
+  Vec3 shift[27];
+  for (int c = 0; c < 27; ++c) shift[c] = image_shift(c, box.lengths());
+  npairs_.clear();
+  nimages_.clear();
+  nrows_.clear();
+  noffsets_.assign(n + 1, 0);
+  const Vec3* x = p.position.data();
+  const double* r = p.radius.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    noffsets_[i] = std::uint32_t(npairs_.size());
+    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      const std::uint32_t j = pairs_[k].j;
+      const double cut = r[i] + r[j] + s_in;
+      if (norm2(x[i] - x[j] + shift[images_[k]]) < cut * cut) {
+        npairs_.push_back(pairs_[k]);
+        nimages_.push_back(images_[k]);
+      }
+    }
+    if (npairs_.size() > noffsets_[i]) nrows_.push_back(std::uint32_t(i));
+  }
+  noffsets_[n] = std::uint32_t(npairs_.size());
+  xn0_ = p.position;
+  Ln0_ = box.lengths();
+  nmax_cut_ = max_cut_ - skin_ + s_in;
+  nmotion_sum_ = 0.0;
+  ++near_rebuilds_;
+}
+
+NeighborList::View NeighborList::near() const {
+  if (!near_enabled()) return {pairs_, images_, offsets_, rows_};
+  return {npairs_, nimages_, noffsets_, nrows_};
+}
 
 std::size_t NeighborList::memory_bytes() const {
-  return (pairs_.capacity() + scratch_.capacity()) * sizeof(Pair) + images_.capacity() +
-         (offsets_.capacity() + fill_.capacity() + rows_.capacity()) * sizeof(std::uint32_t) + x0_.capacity() * sizeof(Vec3) +
-         det_->memory_bytes();
+  return (pairs_.capacity() + scratch_.capacity() + npairs_.capacity()) * sizeof(Pair) + images_.capacity() +
+         nimages_.capacity() +
+         (offsets_.capacity() + fill_.capacity() + rows_.capacity() + noffsets_.capacity() + nrows_.capacity()) *
+             sizeof(std::uint32_t) +
+         (x0_.capacity() + xn0_.capacity()) * sizeof(Vec3) + det_->memory_bytes();
 }
 
 void NeighborList::group_by_first(std::span<const double> radius) {
@@ -39,26 +103,15 @@ void NeighborList::group_by_first(std::span<const double> radius) {
 
 bool NeighborList::update(const Box& box, Particles& p, bool force) {
   const Vec3& L = box.lengths();
-  motion_sum_ = have_pending_ ? motion_sum_ + pending_bound_ : INFINITY;
+  const double bound = have_pending_ ? pending_bound_ : INFINITY;
+  motion_sum_ += bound;
+  nmotion_sum_ += bound;
   have_pending_ = false;
-  if (built_ && !force && skin_ > 0) {
-    // Affine part: a pair at distance <= max_cut_ moves closer by at most max_cut_ (1 - L/L0).
-    double shrink = 0.0;
-    for (int k = 0; k < 3; ++k) shrink = std::max(shrink, 1.0 - L[k] / L0_[k]);
-    const double budget = skin_ - max_cut_ * std::max(0.0, shrink);
-    if (budget > 0 && 2.0 * motion_sum_ < budget) return false;  // no particle can have moved enough
-    if (budget > 0) {
-      const Vec3 s{L.x / L0_.x, L.y / L0_.y, L.z / L0_.z};
-      const double lim2 = 0.25 * budget * budget;
-      bool ok = true;
-      const std::size_t n = p.size();
-      // Plain differences: the list caches each pair's periodic image, so a position that a
-      // caller wrapped since the build (a jump by L) must trigger a rebuild too.
-      for (std::size_t i = 0; i < n; ++i) {
-        if (norm2(p.position[i] - cmul(x0_[i], s)) > lim2) { ok = false; break; }
-      }
-      if (ok) return false;
-    }
+  if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_)) {
+    // the outer list holds every pair that can touch; refresh the near list when it may not
+    if (near_enabled() && !list_still_valid(box, p, inner_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_))
+      build_near(box, p);
+    return false;
   }
   for (auto& x : p.position) x = box.wrap(x);
   det_->find_pairs(box, p.position, p.radius, skin_, scratch_);
@@ -77,6 +130,7 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
   built_ = true;
   motion_sum_ = 0.0;
   ++rebuilds_;
+  if (near_enabled()) build_near(box, p);
   return true;
 }
 

@@ -29,7 +29,8 @@ System::System(const Snapshot& s, SystemOptions opt) : opt_(std::move(opt)) {
   reset_masses();
   const double rmin = n ? *std::min_element(particles.radius.begin(), particles.radius.end()) : 0.0;
   if (opt_.skin_factor < 0) throw std::invalid_argument("skin_factor must be >= 0");
-  nlist_ = std::make_unique<NeighborList>(make_detector(opt_.detector), opt_.skin_factor * rmin);
+  if (!(opt_.near_fraction >= 0)) throw std::invalid_argument("near_fraction must be >= 0");
+  nlist_ = std::make_unique<NeighborList>(make_detector(opt_.detector), opt_.skin_factor * rmin, opt_.near_fraction);
 }
 
 void System::reset_masses() {
@@ -81,8 +82,9 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
   const Vec3* v = p.velocity.data();
   const double* r = p.radius.data();
   const std::int32_t* sp = p.species.data();
-  const Pair* pairs = nl.pairs().data();
-  const std::uint8_t* img = nl.images().data();
+  const NeighborList::View list = nl.near();  // every touching pair is in it
+  const Pair* pairs = list.pairs.data();
+  const std::uint8_t* img = list.images.data();
   const double k_n = law.p.k, g_n = law.p.gamma;
   auto account = [&](std::uint32_t i, std::uint32_t j, const PairForce& pf) {
     ++st.contacts;
@@ -92,8 +94,8 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
   };
   PairForce pf;
   if constexpr (kRows) {
-    const std::uint32_t* off = nl.offsets().data();
-    for (const std::uint32_t i : nl.rows()) {
+    const std::uint32_t* off = list.offsets.data();
+    for (const std::uint32_t i : list.rows) {
       const std::uint32_t k0 = off[i], k1 = off[i + 1];
       const Vec3 xi = x[i], vi = v[i];
       const double ri = r[i];
@@ -112,7 +114,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
       if constexpr (kForces) f[i] += fi;
     }
   } else {
-    const std::size_t np = nl.pairs().size();
+    const std::size_t np = list.pairs.size();
     for (std::size_t k = 0; k < np; ++k) {
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const Vec3 d = x[i] - x[j] + shift[img[k]];
@@ -134,7 +136,8 @@ constexpr double kRowLoopMinPairsPerRow = 4.0;
 template <bool kForces, bool kStats>
 ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box, const LinearSpringDashpot& law,
                      Vec3* f) {
-  const bool rows = double(nl.pairs().size()) >= kRowLoopMinPairsPerRow * double(nl.rows().size());
+  const NeighborList::View list = nl.near();
+  const bool rows = double(list.pairs.size()) >= kRowLoopMinPairsPerRow * double(list.rows.size());
   return rows ? pair_loop<kForces, kStats, true>(nl, p, box, law, f)
               : pair_loop<kForces, kStats, false>(nl, p, box, law, f);
 }

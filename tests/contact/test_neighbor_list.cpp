@@ -176,12 +176,18 @@ void run_deformation(const DeformCase& c) {
       continue;
     }
     if (k % 5 == 0) {
-      const PairSet miss = missing_from(normalized(nl.pairs()), reference_pairs(sys.box, P.position, P.radius, 0.0));
+      const PairSet touching = reference_pairs(sys.box, P.position, P.radius, 0.0);
+      const PairSet miss = missing_from(normalized(nl.pairs()), touching);
       ASSERT_TRUE(miss.empty()) << "step " << k << ": neighbour list lost contacts " << describe(miss);
+      // the near list the force loop runs over holds every contact too
+      const PairSet near_miss = missing_from(normalized(nl.near().pairs), touching);
+      ASSERT_TRUE(near_miss.empty()) << "step " << k << ": near list lost contacts " << describe(near_miss);
     }
   }
   EXPECT_NEAR(sys.volume_fraction(), 0.6, 1e-6);
   EXPECT_GT(sys.neighbor_list().rebuilds(), 20u) << "the test should exercise many rebuilds";
+  EXPECT_TRUE(sys.neighbor_list().near_enabled());
+  EXPECT_GT(sys.neighbor_list().near_rebuilds(), sys.neighbor_list().rebuilds()) << "near refreshes between rebuilds";
   EXPECT_GT(sys.stats().contacts, 0u);
   // every detector on the final positions
   const auto& P = sys.particles;
@@ -217,3 +223,47 @@ TEST(NeighborList, SystemUnderAnisotropicDeformationOrthorhombic) {
 }
 
 }  // namespace
+
+// The near list (a quarter of the skin, refreshed from the list without detection): exact at
+// each refresh, holds every contact while particles move less than half its skin, refreshes
+// (without a rebuild of the list) when one moves further, and is the list itself when disabled.
+TEST(NeighborList, NearListExactAtRefreshAndHoldsEveryContact) {
+  const Snapshot s = mixture(120, 900, 0.13, 0.64, 4);
+  Particles p = particles_of(s);
+  const double rmin = 0.13 * kRadiusA, skin = 0.4 * rmin;
+  NeighborList nl(make_detector("hgrid"), skin, 0.25);
+  const Box box = s.box;
+  ASSERT_TRUE(nl.near_enabled());
+  EXPECT_DOUBLE_EQ(nl.inner_skin(), 0.25 * skin);
+  ASSERT_TRUE(nl.update(box, p));
+  EXPECT_EQ(nl.near_rebuilds(), 1u);
+  EXPECT_EQ(normalized(nl.near().pairs), reference_pairs(box, p.position, p.radius, 0.25 * skin));
+  EXPECT_LT(nl.near().pairs.size(), nl.pairs().size());
+  // the rows of the near list are those of the list, and its image codes too
+  const auto near = nl.near();
+  for (const std::uint32_t i : near.rows)
+    for (std::uint32_t k = near.offsets[i]; k < near.offsets[i + 1]; ++k) ASSERT_EQ(near.pairs[k].i, i);
+  // every particle moves just below half the inner skin: no refresh, every contact present
+  const std::vector<Vec3> x0 = p.position;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  for (auto& x : p.position) {
+    Vec3 d{g(rng), g(rng), g(rng)};
+    x = x + (0.49 * 0.25 * skin / norm(d)) * d;
+  }
+  EXPECT_FALSE(nl.update(box, p));
+  EXPECT_EQ(nl.near_rebuilds(), 1u);
+  EXPECT_TRUE(missing_from(normalized(nl.near().pairs), reference_pairs(box, p.position, p.radius, 0.0)).empty());
+  // one particle beyond half the inner skin (but within half the skin): a refresh, no rebuild,
+  // and the refreshed near list is exact at the new positions
+  p.position[11] = x0[11] + Vec3{0.3 * skin, 0, 0};
+  EXPECT_FALSE(nl.update(box, p));
+  EXPECT_EQ(nl.rebuilds(), 1u);
+  EXPECT_EQ(nl.near_rebuilds(), 2u);
+  EXPECT_EQ(normalized(nl.near().pairs), reference_pairs(box, p.position, p.radius, 0.25 * skin));
+  // disabled: the near list is the list
+  NeighborList off(make_detector("hgrid"), skin, 0.0);
+  ASSERT_TRUE(off.update(box, p));
+  EXPECT_FALSE(off.near_enabled());
+  EXPECT_EQ(&off.near().pairs, &off.pairs());
+}

@@ -398,7 +398,7 @@ Snapshot packing_for_forces(int na, int nb, double q, double nu) {
 // skeleton): both traversals, with the statistics measured in the loop or on demand, equal an
 // O(N^2) reference to round-off.
 TEST(System, ForcesAndStatsEqualTheBruteForceReferenceInBothTraversals) {
-  const Snapshot dense = packing_for_forces(300, 0, 1.0, 0.70);
+  const Snapshot dense = packing_for_forces(300, 0, 1.0, 0.80);
   const Snapshot dilute = packing_for_forces(60, 900, 0.13, 0.45);
   for (bool req : {true, false}) {
     SCOPED_TRACE(req ? "stats in the loop" : "stats on demand");
@@ -409,11 +409,11 @@ TEST(System, ForcesAndStatsEqualTheBruteForceReferenceInBothTraversals) {
   for (const Snapshot* s : {&dense, &dilute}) {
     System sys(*s);
     sys.compute_forces();
-    const auto& nl = sys.neighbor_list();
-    const double per_row = double(nl.pairs().size()) / double(nl.rows().size());
+    const auto near = sys.neighbor_list().near();
+    const double per_row = double(near.pairs.size()) / double(near.rows.size());
     if (s == &dense) EXPECT_GE(per_row, 4.0);
     else EXPECT_LT(per_row, 4.0);
-    for (const std::uint32_t i : nl.rows())
-      for (std::uint32_t k = nl.offsets()[i]; k < nl.offsets()[i + 1]; ++k) ASSERT_EQ(nl.pairs()[k].i, i);
+    for (const std::uint32_t i : near.rows)
+      for (std::uint32_t k = near.offsets[i]; k < near.offsets[i + 1]; ++k) ASSERT_EQ(near.pairs[k].i, i);
   }
 }
