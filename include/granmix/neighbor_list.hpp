@@ -28,9 +28,9 @@ namespace granmix {
 /// owner in registers when rows are long; rows() lists the owners with at least one pair.
 class NeighborList {
  public:
-  /// `inner_fraction` in (0, 1) enables the near list (below) with skin inner_fraction * skin;
+  /// `near_fraction` in (0, 1) enables the near list (below) with skin near_fraction * skin;
   /// 0 or >= 1 disables it (near() is then the list itself).
-  NeighborList(std::unique_ptr<Detector> det, double skin, double inner_fraction = 0.0);
+  NeighborList(std::unique_ptr<Detector> det, double skin, double near_fraction = 0.0);
   /// Rebuilds if the list may have become invalid (or `force`); returns true if it rebuilt.
   /// A rebuild wraps p.position into the box first.
   bool update(const Box& box, Particles& p, bool force = false);
@@ -42,9 +42,9 @@ class NeighborList {
   /// Particles that own at least one pair, ascending.
   const std::vector<std::uint32_t>& rows() const { return rows_; }
 
-  /// The near list: the pairs of this list closer than r_i + r_j + inner skin, same rows and
+  /// The near list: the pairs of this list closer than r_i + r_j + near skin, same rows and
   /// images, refreshed from this list (no detection, no wrap) whenever a pair may have closed
-  /// the inner skin since its last refresh. It holds every touching pair whenever update() has
+  /// the near skin since its last refresh. It holds every touching pair whenever update() has
   /// returned, so the force loop runs over it: on a static mixture of rattling fines most list
   /// pairs are far from touching (W2: 55k list pairs, 24k near pairs at a quarter of the skin).
   struct View {
@@ -54,8 +54,8 @@ class NeighborList {
     const std::vector<std::uint32_t>& rows;
   };
   View near() const;
-  bool near_enabled() const { return inner_fraction_ > 0 && inner_fraction_ < 1 && skin_ > 0; }
-  double inner_skin() const { return near_enabled() ? inner_fraction_ * skin_ : skin_; }
+  bool near_enabled() const { return near_fraction_ > 0 && near_fraction_ < 1 && skin_ > 0; }
+  double near_skin() const { return near_enabled() ? near_fraction_ * skin_ : skin_; }
   std::size_t near_rebuilds() const { return near_rebuilds_; }
   /// Shift (m) of image code c = (n_x+1) + 3 (n_y+1) + 9 (n_z+1): (n_x L_x, n_y L_y, n_z L_z).
   static Vec3 image_shift(int code, const Vec3& L) {
@@ -87,7 +87,7 @@ class NeighborList {
   std::vector<Pair> scratch_;             // detector output, before grouping
   std::vector<std::uint32_t> fill_;
   std::vector<std::uint32_t> rows_;
-  double inner_fraction_ = 0.0;
+  double near_fraction_ = 0.0;
   std::vector<Pair> npairs_;  // the near list and its build state
   std::vector<std::uint8_t> nimages_;
   std::vector<std::uint32_t> noffsets_, nrows_;

@@ -5,8 +5,8 @@
 
 namespace granmix {
 
-NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double inner_fraction)
-    : det_(std::move(det)), skin_(skin), inner_fraction_(inner_fraction) {}
+NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double near_fraction)
+    : det_(std::move(det)), skin_(skin), near_fraction_(near_fraction) {}
 
 namespace {
 // True while no pair can have closed `skin` since positions x0 in a box of edges L0: twice the
@@ -33,9 +33,9 @@ bool list_still_valid(const Box& box, const Particles& p, double skin, const std
 }  // namespace
 
 void NeighborList::build_near(const Box& box, const Particles& p) {
-  // the pairs of the outer list closer than r_i + r_j + inner skin, in the same rows
+  // the pairs of the outer list closer than r_i + r_j + near skin, in the same rows
   const std::size_t n = p.size();
-  const double s_in = inner_skin();
+  const double s_in = near_skin();
   Vec3 shift[27];
   for (int c = 0; c < 27; ++c) shift[c] = image_shift(c, box.lengths());
   npairs_.clear();
@@ -109,7 +109,7 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
   have_pending_ = false;
   if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_)) {
     // the outer list holds every pair that can touch; refresh the near list when it may not
-    if (near_enabled() && !list_still_valid(box, p, inner_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_))
+    if (near_enabled() && !list_still_valid(box, p, near_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_))
       build_near(box, p);
     return false;
   }

@@ -58,7 +58,9 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, 
   o.dist = std::sqrt(r2);
   const double inv = 1.0 / o.dist;
   o.delta = cut - o.dist;
-  // overlap rate d(delta)/dt = -(v_rel . d) / |d|; f_n = k delta + gamma d(delta)/dt
+  // overlap rate d(delta)/dt = -(v_rel . d) / |d|; f_n = k delta + gamma d(delta)/dt, i.e.
+  // LinearSpringDashpot::normal_force written out: calling it through the law object measured
+  // 5-10% slower on W1 (its parameters are reloaded across the stores to f)
   o.fn = k_n * o.delta - g_n * dot(vrel, d) * inv;
   o.F = (o.fn * inv) * d;
   return true;
@@ -67,7 +69,7 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, 
 // The generic pair loop over the grouped neighbour list. kForces accumulates the contact
 // forces into f; kStats measures ForceStats. Two traversals of the same arrays:
 // - kRows: row by row (CSR), the force on the owner i kept in registers, one store per pair.
-//   Best when rows are long (dense monodisperse packings: ~7 pairs per row).
+//   Best when rows are long (dense monodisperse packings: ~6 pairs per row).
 // - flat: pair by pair, both forces stored. Best when most rows hold one or two pairs (a sea
 //   of rattling fines), where the row loop would mispredict its exit branch once per row.
 template <bool kForces, bool kStats, bool kRows>

@@ -534,7 +534,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
             {"timings_s", timings},
             {"cpu_timings_s", cpu_timings},
             {"cpu_s", process_cpu_s()},
-            {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()}};
+            {"wall_s", seconds_since(wall0)}};
   write_file_atomically((fs::path(outdir) / "run.json").string(), info.dump(1));
   return rows;
 }

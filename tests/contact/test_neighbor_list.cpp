@@ -234,7 +234,7 @@ TEST(NeighborList, NearListExactAtRefreshAndHoldsEveryContact) {
   NeighborList nl(make_detector("hgrid"), skin, 0.25);
   const Box box = s.box;
   ASSERT_TRUE(nl.near_enabled());
-  EXPECT_DOUBLE_EQ(nl.inner_skin(), 0.25 * skin);
+  EXPECT_DOUBLE_EQ(nl.near_skin(), 0.25 * skin);
   ASSERT_TRUE(nl.update(box, p));
   EXPECT_EQ(nl.near_rebuilds(), 1u);
   EXPECT_EQ(normalized(nl.near().pairs), reference_pairs(box, p.position, p.radius, 0.25 * skin));
@@ -243,7 +243,7 @@ TEST(NeighborList, NearListExactAtRefreshAndHoldsEveryContact) {
   const auto near = nl.near();
   for (const std::uint32_t i : near.rows)
     for (std::uint32_t k = near.offsets[i]; k < near.offsets[i + 1]; ++k) ASSERT_EQ(near.pairs[k].i, i);
-  // every particle moves just below half the inner skin: no refresh, every contact present
+  // every particle moves just below half the near skin: no refresh, every contact present
   const std::vector<Vec3> x0 = p.position;
   std::mt19937_64 rng(5);
   std::normal_distribution<double> g(0, 1);
@@ -254,7 +254,7 @@ TEST(NeighborList, NearListExactAtRefreshAndHoldsEveryContact) {
   EXPECT_FALSE(nl.update(box, p));
   EXPECT_EQ(nl.near_rebuilds(), 1u);
   EXPECT_TRUE(missing_from(normalized(nl.near().pairs), reference_pairs(box, p.position, p.radius, 0.0)).empty());
-  // one particle beyond half the inner skin (but within half the skin): a refresh, no rebuild,
+  // one particle beyond half the near skin (but within half the skin): a refresh, no rebuild,
   // and the refreshed near list is exact at the new positions
   p.position[11] = x0[11] + Vec3{0.3 * skin, 0, 0};
   EXPECT_FALSE(nl.update(box, p));
