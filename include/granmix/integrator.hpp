@@ -31,7 +31,7 @@ class VelocityVerlet final : public Stepper {
 
  private:
   bool have_forces_ = false;
-  std::vector<Vec3> vhalf_;
+  std::vector<Vec3> vpred_;  // predicted v(t+dt) at which the forces are evaluated
 };
 
 std::unique_ptr<Stepper> make_stepper(const std::string& name);

@@ -57,6 +57,8 @@ class NeighborList {
   bool near_enabled() const { return near_fraction_ > 0 && near_fraction_ < 1 && skin_ > 0; }
   double near_skin() const { return near_enabled() ? near_fraction_ * skin_ : skin_; }
   std::size_t near_rebuilds() const { return near_rebuilds_; }
+  /// O(N) displacement checks so far (outer and near list): the updates the bounds did not spare.
+  std::size_t displacement_checks() const { return displacement_checks_; }
   /// Shift (m) of image code c = (n_x+1) + 3 (n_y+1) + 9 (n_z+1): (n_x L_x, n_y L_y, n_z L_z).
   static Vec3 image_shift(int code, const Vec3& L) {
     return {double(code % 3 - 1) * L.x, double((code / 3) % 3 - 1) * L.y, double(code / 9 - 1) * L.z};
@@ -69,9 +71,11 @@ class NeighborList {
   void invalidate() { built_ = false; }
   /// A stepper may report, before each update(), an upper bound (m) on how far any particle
   /// moved (peculiar motion) since the previous update. While the bounds summed since the last
-  /// build stay below half the skin budget, update() skips its O(N) displacement check. An
-  /// update() without a report since the previous one disables the shortcut until the next
-  /// build, so a stepper that reports nothing is always checked in full.
+  /// build stay below half the skin budget, update() skips its O(N) displacement check. A full
+  /// check measures the largest displacement, which then replaces the sum, so checks stay rare
+  /// while the particles move less than their bounds say. An update() without a report since
+  /// the previous one makes the sum unknown (checked in full until a check measures it), so a
+  /// stepper that reports nothing is always checked in full.
   void report_motion_bound(double d) { pending_bound_ = d; have_pending_ = true; }
 
  private:
@@ -95,10 +99,14 @@ class NeighborList {
   Vec3 Ln0_;
   double nmax_cut_ = 0.0, nmotion_sum_ = 0.0;
   std::size_t near_rebuilds_ = 0;
+  std::size_t displacement_checks_ = 0;
   std::vector<Vec3> x0_;
   Vec3 L0_;
   double max_cut_ = 0.0;
-  double motion_sum_ = 0.0;   // sum of reported bounds since the last build (inf = unknown)
+  // bounds on the largest peculiar displacement since the last build (outer) and the last
+  // near refresh (near): reported bounds summed (inf = unknown), or the last measured one
+  double motion_sum_ = 0.0;
+  Vec3 Lprev_{1, 1, 1};  // box at the previous update
   double pending_bound_ = 0.0;
   bool have_pending_ = false;
 };

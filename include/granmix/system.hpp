@@ -34,6 +34,10 @@ struct SystemOptions {
   double near_fraction = 0.25;
   /// Re-sort particle storage by grid cell every this many list rebuilds (0 = never).
   int sort_every_rebuilds = 20;
+  /// The force loop prefetches the data of pairs ahead in the list for systems of at least
+  /// this many particles (data beyond the caches: 25% faster at 1.28M particles; cache-resident
+  /// systems lose 2-6% by it). Changes no result, only speed.
+  std::size_t prefetch_min_particles = std::size_t(1) << 17;
 };
 
 class System {
@@ -51,6 +55,11 @@ class System {
   /// maintain()). The force statistics are measured in the same pass only if request_stats()
   /// was called since the previous evaluation; otherwise stats() measures them on demand.
   void compute_forces();
+  /// The contact part of compute_forces(): adds the contact forces, with the dashpots evaluated
+  /// at velocities v (indexed like particles), to particles.force, which the caller has set
+  /// (background damping included). For steppers that fuse that setting into their own pass
+  /// over the particles (VelocityVerlet); everything else about compute_forces() holds.
+  void add_contact_forces(const Vec3* v);
   /// Asks the next compute_forces() to measure ForceStats in its pair loop (sampling steps):
   /// the statistics cost about a quarter of the pair loop, so steps that nobody samples skip them.
   void request_stats() { stats_requested_ = true; }
@@ -64,6 +73,7 @@ class System {
   const ForceStats& stats() const;
   NeighborList& neighbor_list() { return *nlist_; }
   const SystemOptions& options() const { return opt_; }
+  bool prefetch() const { return particles.size() >= opt_.prefetch_min_particles; }
 
   double kinetic_energy() const;  ///< J, of the peculiar velocities
   double solid_volume() const;    ///< m^3, sum of sphere volumes

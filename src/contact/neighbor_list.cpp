@@ -9,26 +9,44 @@ NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double ne
     : det_(std::move(det)), skin_(skin), near_fraction_(near_fraction) {}
 
 namespace {
+// Largest squared peculiar displacement |x_i - s x0_i|^2 (s = L/L0 componentwise): one pass
+// without an early exit, four accumulators, so that it runs at memory speed.
+double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const Vec3& s) {
+  const Vec3* x = p.position.data();
+  const Vec3* y = x0.data();
+  const std::size_t n = p.size();
+  double m[4] = {0, 0, 0, 0};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int u = 0; u < 4; ++u) {
+      const double dx = x[i + u].x - s.x * y[i + u].x, dy = x[i + u].y - s.y * y[i + u].y,
+                   dz = x[i + u].z - s.z * y[i + u].z;
+      m[u] = std::max(m[u], dx * dx + dy * dy + dz * dz);
+    }
+  for (; i < n; ++i) m[0] = std::max(m[0], norm2(x[i] - cmul(y[i], s)));
+  return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+
 // True while no pair can have closed `skin` since positions x0 in a box of edges L0: twice the
 // largest peculiar displacement plus the affine shrink of the longest cut-off below the skin.
-// `motion_sum` is the sum of the steppers' reported bounds (inf = unknown: check every particle).
+// `motion` bounds the largest peculiar displacement since the build: the steppers' reported
+// bounds (inf = unknown), or the displacement measured here, which then replaces it, so that
+// the next full pass waits until the reported motion can have used up the rest of the budget.
 bool list_still_valid(const Box& box, const Particles& p, double skin, const std::vector<Vec3>& x0, const Vec3& L0,
-                      double max_cut, double motion_sum) {
+                      double max_cut, double& motion, std::size_t& checks) {
   const Vec3& L = box.lengths();
   // Affine part: a pair at distance <= max_cut moves closer by at most max_cut (1 - L/L0).
   double shrink = 0.0;
   for (int k = 0; k < 3; ++k) shrink = std::max(shrink, 1.0 - L[k] / L0[k]);
   const double budget = skin - max_cut * std::max(0.0, shrink);
   if (!(budget > 0)) return false;
-  if (2.0 * motion_sum < budget) return true;  // no particle can have moved enough
-  const Vec3 s{L.x / L0.x, L.y / L0.y, L.z / L0.z};
-  const double lim2 = 0.25 * budget * budget;
-  const std::size_t n = p.size();
+  if (2.0 * motion < budget) return true;  // no particle can have moved enough
   // Plain differences: the list caches each pair's periodic image, so a position that a
   // caller wrapped since the build (a jump by L) must trigger a rebuild too.
-  for (std::size_t i = 0; i < n; ++i)
-    if (norm2(p.position[i] - cmul(x0[i], s)) > lim2) return false;
-  return true;
+  ++checks;
+  const double d2 = max_displacement2(p, x0, Vec3{L.x / L0.x, L.y / L0.y, L.z / L0.z});
+  motion = std::sqrt(d2);
+  return d2 <= 0.25 * budget * budget;
 }
 }  // namespace
 
@@ -104,12 +122,16 @@ void NeighborList::group_by_first(std::span<const double> radius) {
 bool NeighborList::update(const Box& box, Particles& p, bool force) {
   const Vec3& L = box.lengths();
   const double bound = have_pending_ ? pending_bound_ : INFINITY;
-  motion_sum_ += bound;
-  nmotion_sum_ += bound;
+  // a peculiar displacement grows with the box's expansion since the previous update
+  double grow = 1.0;
+  for (int k = 0; k < 3; ++k) grow = std::max(grow, L[k] / Lprev_[k]);
+  Lprev_ = L;
+  motion_sum_ = motion_sum_ * grow + bound;
+  nmotion_sum_ = nmotion_sum_ * grow + bound;
   have_pending_ = false;
-  if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_)) {
+  if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_, displacement_checks_)) {
     // the outer list holds every pair that can touch; refresh the near list when it may not
-    if (near_enabled() && !list_still_valid(box, p, near_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_))
+    if (near_enabled() && !list_still_valid(box, p, near_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_, displacement_checks_))
       build_near(box, p);
     return false;
   }
@@ -126,6 +148,7 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
   }
   x0_ = p.position;
   L0_ = L;
+  Lprev_ = L;
   max_cut_ = 2.0 * (p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0) + skin_;
   built_ = true;
   motion_sum_ = 0.0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
 #include <stdexcept>
 
@@ -72,16 +73,21 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, 
 //   Best when rows are long (dense monodisperse packings: ~6 pairs per row).
 // - flat: pair by pair, both forces stored. Best when most rows hold one or two pairs (a sea
 //   of rattling fines), where the row loop would mispredict its exit branch once per row.
-template <bool kForces, bool kStats, bool kRows>
-ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box, const LinearSpringDashpot& law,
-                     Vec3* f) {
+// Large systems (particle data far beyond the caches) prefetch the data of the pair
+// kPrefetchAhead places ahead in the list: the loads of x_j, v_j, r_j and f_j then overlap the
+// force arithmetic instead of stalling it. Small systems skip it (SystemOptions::
+// prefetch_min_particles): their data is cache-resident and the prefetches cost 2-6%.
+constexpr std::size_t kPrefetchAhead = 32;
+
+template <bool kForces, bool kStats, bool kRows, bool kPrefetch>
+ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
+                     const LinearSpringDashpot& law, Vec3* f) {
   ForceStats st;
   double maxov = 0.0;
   Vec3 shift[27];
   for (int c = 0; c < 27; ++c) shift[c] = NeighborList::image_shift(c, box.lengths());
   const Vec3 rate = box.strain_rate();
   const Vec3* x = p.position.data();
-  const Vec3* v = p.velocity.data();
   const double* r = p.radius.data();
   const std::int32_t* sp = p.species.data();
   const NeighborList::View list = nl.near();  // every touching pair is in it
@@ -95,6 +101,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
     maxov = std::max(maxov, pf.delta / std::min(r[i], r[j]));
   };
   PairForce pf;
+  const std::size_t np = list.pairs.size();
   if constexpr (kRows) {
     const std::uint32_t* off = list.offsets.data();
     for (const std::uint32_t i : list.rows) {
@@ -103,6 +110,13 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
       const double ri = r[i];
       Vec3 fi{0, 0, 0};
       for (std::uint32_t k = k0; k < k1; ++k) {
+        if (kPrefetch && k + kPrefetchAhead < np) {
+          const std::uint32_t jn = pairs[k + kPrefetchAhead].j;
+          __builtin_prefetch(&x[jn]);
+          __builtin_prefetch(&v[jn]);
+          __builtin_prefetch(&r[jn]);
+          if constexpr (kForces) __builtin_prefetch(&f[jn], 1);
+        }
         const std::uint32_t j = pairs[k].j;
         const Vec3 d = xi - x[j] + shift[img[k]];
         // relative velocity including the affine field of the deforming box
@@ -116,8 +130,15 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
       if constexpr (kForces) f[i] += fi;
     }
   } else {
-    const std::size_t np = list.pairs.size();
     for (std::size_t k = 0; k < np; ++k) {
+      if (kPrefetch && k + kPrefetchAhead < np) {
+        const std::uint32_t in = pairs[k + kPrefetchAhead].i, jn = pairs[k + kPrefetchAhead].j;
+        __builtin_prefetch(&x[in]);
+        __builtin_prefetch(&x[jn]);
+        __builtin_prefetch(&v[jn]);
+        __builtin_prefetch(&r[jn]);
+        if constexpr (kForces) __builtin_prefetch(&f[jn], 1);
+      }
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const Vec3 d = x[i] - x[j] + shift[img[k]];
       if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], k_n, g_n, pf)) continue;
@@ -136,31 +157,39 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box,
 constexpr double kRowLoopMinPairsPerRow = 4.0;
 
 template <bool kForces, bool kStats>
-ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Box& box, const LinearSpringDashpot& law,
-                     Vec3* f) {
+ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
+                     const LinearSpringDashpot& law, Vec3* f, bool prefetch) {
   const NeighborList::View list = nl.near();
   const bool rows = double(list.pairs.size()) >= kRowLoopMinPairsPerRow * double(list.rows.size());
-  return rows ? pair_loop<kForces, kStats, true>(nl, p, box, law, f)
-              : pair_loop<kForces, kStats, false>(nl, p, box, law, f);
+  if (prefetch)
+    return rows ? pair_loop<kForces, kStats, true, true>(nl, p, v, box, law, f)
+                : pair_loop<kForces, kStats, false, true>(nl, p, v, box, law, f);
+  return rows ? pair_loop<kForces, kStats, true, false>(nl, p, v, box, law, f)
+              : pair_loop<kForces, kStats, false, false>(nl, p, v, box, law, f);
 }
 
 }  // namespace
 
 void System::compute_forces() {
-  if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
-      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
-    sort_due_ = true;
-  const LinearSpringDashpot law(material);
   const double gb = material.background_viscosity;
   const std::size_t n = particles.size();
   const Vec3* v = particles.velocity.data();
   Vec3* f = particles.force.data();
   for (std::size_t i = 0; i < n; ++i) f[i] = -gb * v[i];
+  add_contact_forces(v);
+}
+
+void System::add_contact_forces(const Vec3* v) {
+  if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
+      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
+    sort_due_ = true;
+  const LinearSpringDashpot law(material);
+  Vec3* f = particles.force.data();
   if (stats_requested_) {
-    stats_ = pair_loop<true, true>(*nlist_, particles, box, law, f);
+    stats_ = pair_loop<true, true>(*nlist_, particles, v, box, law, f, prefetch());
     stats_valid_ = true;
   } else {
-    pair_loop<true, false>(*nlist_, particles, box, law, f);
+    pair_loop<true, false>(*nlist_, particles, v, box, law, f, prefetch());
     stats_valid_ = false;
   }
   stats_requested_ = false;
@@ -170,7 +199,8 @@ const ForceStats& System::stats() const {
   if (!stats_valid_) {
     // measured from the current state by a separate pass (same list, same positions; the
     // dashpot part of the virial uses the current velocities)
-    stats_ = pair_loop<false, true>(*nlist_, particles, box, LinearSpringDashpot(material), nullptr);
+    stats_ = pair_loop<false, true>(*nlist_, particles, particles.velocity.data(), box, LinearSpringDashpot(material),
+                                    nullptr, prefetch());
     stats_valid_ = true;
   }
   return stats_;

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "granmix/integrator.hpp"
 
@@ -22,33 +23,55 @@ void VelocityVerlet::step(System& sys, double dt) {
     have_forces_ = true;
   }
   const std::size_t n = p.size();
-  vhalf_.resize(n);
+  vpred_.resize(n);
   const Vec3 rate = sys.box.strain_rate();
   const bool deform = rate.x != 0 || rate.y != 0 || rate.z != 0;
   const Vec3 s = deform ? Vec3{std::exp(rate.x * dt), std::exp(rate.y * dt), std::exp(rate.z * dt)} : Vec3{1, 1, 1};
   if (deform) sys.box.set_lengths(cmul(sys.box.lengths(), s));
   Vec3* x = p.position.data();
   Vec3* v = p.velocity.data();
-  const Vec3* f = p.force.data();
+  Vec3* f = p.force.data();
   const double* im = p.inv_mass.data();
-  Vec3* vh = vhalf_.data();
+  Vec3* vp = vpred_.data();
   const double h = 0.5 * dt;
-  double vmax2 = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 kick = (h * im[i]) * f[i];
-    const Vec3 vhi = v[i] + kick;
-    vmax2 = std::max(vmax2, norm2(vhi));
-    Vec3 xi = x[i] + dt * vhi;
-    if (deform) xi = cmul(xi, s);  // affine remap (positions are wrapped at list rebuilds)
-    x[i] = xi;
-    vh[i] = vhi;
-    v[i] = vhi + kick;  // predicted v(t+dt) for the dashpot and background damping
-  }
+  const double gb = sys.material.background_viscosity;
+  // One pass: first half kick and drift; v keeps v(t+dt/2), vp the predicted v(t+dt), and the
+  // force array is set to the background damping at vp (what compute_forces() would set), so
+  // that the force evaluation below only adds the contacts. Fusing the passes saves two streams
+  // over the particle arrays, which large (out-of-cache) systems pay for. Written in scalar
+  // components: with Vec3 temporaries GCC 12 spilled them to the stack and reloaded them as
+  // one 16-byte vector, a store-forwarding stall that made this loop 65% of a W2 step.
+  auto drift = [&](auto deform_tag) {
+    constexpr bool kDeform = decltype(deform_tag)::value;
+    double vmax2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = h * im[i];
+      const double kx = a * f[i].x, ky = a * f[i].y, kz = a * f[i].z;
+      const double vx = v[i].x + kx, vy = v[i].y + ky, vz = v[i].z + kz;
+      vmax2 = std::max(vmax2, vx * vx + vy * vy + vz * vz);
+      double px = x[i].x + dt * vx, py = x[i].y + dt * vy, pz = x[i].z + dt * vz;
+      if constexpr (kDeform) {  // affine remap (positions are wrapped at list rebuilds)
+        px *= s.x;
+        py *= s.y;
+        pz *= s.z;
+      }
+      x[i].x = px, x[i].y = py, x[i].z = pz;
+      v[i].x = vx, v[i].y = vy, v[i].z = vz;
+      const double wx = vx + kx, wy = vy + ky, wz = vz + kz;  // predicted v(t+dt)
+      vp[i].x = wx, vp[i].y = wy, vp[i].z = wz;
+      f[i].x = -gb * wx, f[i].y = -gb * wy, f[i].z = -gb * wz;
+    }
+    return vmax2;
+  };
+  const double vmax2 = deform ? drift(std::true_type{}) : drift(std::false_type{});
   // every particle moved by dt |v_half| (peculiar; the affine part the list handles itself):
   // tell the list, so it can skip its displacement check while that cannot matter
   sys.neighbor_list().report_motion_bound(dt * std::sqrt(vmax2) * (deform ? std::max({s.x, s.y, s.z}) : 1.0));
-  sys.compute_forces();
-  for (std::size_t i = 0; i < n; ++i) v[i] = vh[i] + (h * im[i]) * f[i];
+  sys.add_contact_forces(vp);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = h * im[i];
+    v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
+  }
   sys.time += dt;
   ++sys.step;
 }

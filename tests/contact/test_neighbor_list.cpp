@@ -114,6 +114,47 @@ TEST(NeighborList, AffineCompressionTriggersRebuild) {
   EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
 }
 
+// The steppers' reported motion bounds spare the O(N) displacement check; a full check measures
+// the largest displacement, which replaces the summed bounds (so a stepper whose bound is loose
+// does not force a check every step), and that measured displacement grows with an expanding box.
+TEST(NeighborList, MeasuredDisplacementReplacesTheReportedBoundsAndGrowsWithTheBox) {
+  const Snapshot s = mixture(150, 0, 1.0, 0.5, 4);
+  Particles p = particles_of(s);
+  const double skin = 0.4 * kRadiusA;
+  NeighborList nl(make_detector("hgrid"), skin);
+  Box box = s.box;
+  ASSERT_TRUE(nl.update(box, p));
+  // loose bounds, nothing moves: the checks measure zero, so the list is never rebuilt
+  for (int k = 0; k < 100; ++k) {
+    nl.report_motion_bound(0.3 * skin);
+    ASSERT_FALSE(nl.update(box, p)) << "update " << k;
+  }
+  EXPECT_EQ(nl.displacement_checks(), 50u) << "bounds 0.3 + 0.3 skin reach skin/2: every second update";
+  // honest bounds: one particle moves 0.2 skin per update; the third move (0.6 skin > skin/2)
+  // must rebuild although the first two were skipped by the bounds alone
+  const Vec3 x7 = p.position[7];
+  for (int k = 1; k <= 3; ++k) {
+    p.position[7] = x7 + Vec3{0.2 * skin * k, 0, 0};
+    nl.report_motion_bound(0.2 * skin);
+    EXPECT_EQ(nl.update(box, p), k == 3) << "move " << k;
+  }
+  EXPECT_EQ(nl.rebuilds(), 2u);
+  EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
+  // a measured 0.45 skin, then the box expands by 1.2 (affinely, no peculiar motion reported):
+  // the displacement is now 0.54 skin > skin/2, which the list must see
+  const Vec3 x9 = p.position[9];
+  p.position[9] = x9 + Vec3{0, 0.45 * skin, 0};
+  nl.report_motion_bound(0.3 * skin);
+  ASSERT_FALSE(nl.update(box, p));
+  nl.report_motion_bound(0.3 * skin);
+  ASSERT_FALSE(nl.update(box, p)) << "checked in full: 0.45 skin is below skin/2";
+  box.set_lengths(box.lengths() * 1.2);
+  for (auto& x : p.position) x = x * 1.2;
+  nl.report_motion_bound(0.0);
+  EXPECT_TRUE(nl.update(box, p));
+  EXPECT_EQ(normalized(nl.pairs()), reference_pairs(box, p.position, p.radius, skin));
+}
+
 TEST(NeighborList, ZeroSkinRebuildsEveryCall) {
   const Snapshot s = mixture(80, 0, 1.0, 0.6, 5);
   Particles p = particles_of(s);

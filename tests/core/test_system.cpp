@@ -355,10 +355,13 @@ RefForces reference_forces(const Snapshot& s, const Vec3& rate) {
   return out;
 }
 
-void expect_forces_match_reference(const Snapshot& s0, bool request_stats) {
+void expect_forces_match_reference(const Snapshot& s0, bool request_stats, bool prefetch) {
   Snapshot s = s0;
   random_velocities(s, 0.05, 11);
-  System sys(s);
+  SystemOptions opt;
+  opt.prefetch_min_particles = prefetch ? 0 : std::size_t(-1);
+  System sys(s, opt);
+  ASSERT_EQ(sys.prefetch(), prefetch);
   const Vec3 rate{-3.0, -2.0, -1.0};
   sys.box.set_strain_rate(rate);
   if (request_stats) sys.request_stats();
@@ -395,16 +398,17 @@ Snapshot packing_for_forces(int na, int nb, double q, double nu) {
 
 // The force loop traverses the owner-grouped list row by row when rows are long (dense
 // monodisperse) and pair by pair when most rows hold one or two pairs (fines in a coarse
-// skeleton): both traversals, with the statistics measured in the loop or on demand, equal an
-// O(N^2) reference to round-off.
+// skeleton): both traversals, with the statistics measured in the loop or on demand, with and
+// without prefetching (large systems), equal an O(N^2) reference to round-off.
 TEST(System, ForcesAndStatsEqualTheBruteForceReferenceInBothTraversals) {
   const Snapshot dense = packing_for_forces(300, 0, 1.0, 0.80);
   const Snapshot dilute = packing_for_forces(60, 900, 0.13, 0.45);
-  for (bool req : {true, false}) {
-    SCOPED_TRACE(req ? "stats in the loop" : "stats on demand");
-    expect_forces_match_reference(dense, req);
-    expect_forces_match_reference(dilute, req);
-  }
+  for (bool req : {true, false})
+    for (bool prefetch : {false, true}) {
+      SCOPED_TRACE(std::string(req ? "stats in the loop" : "stats on demand") + (prefetch ? ", prefetching" : ""));
+      expect_forces_match_reference(dense, req, prefetch);
+      expect_forces_match_reference(dilute, req, prefetch);
+    }
   // the two cases really take the two traversals (the threshold is 4 pairs per row)
   for (const Snapshot* s : {&dense, &dilute}) {
     System sys(*s);
