@@ -69,8 +69,8 @@ void scaling(benchmark::State& st, int nb, int tiles) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // (n_b, tiles): 1050 -> 8.4k, 131k, 1.05M; 2500 -> 20k, 160k, 1.28M; 23500 -> 188k, 635k, 1.5M
-  const std::pair<int, std::vector<int>> cases[] = {{50, {1, 2, 5, 10}}, {1500, {1, 2, 4, 8}}, {22500, {1, 2, 3, 4}}};
+  // (n_b, tiles): 1050 -> 8.4k, 131k, 360k, 1.05M; 2500 -> 20k, 160k, 540k, 1.28M; 23500 -> 188k, 635k, 1.5M
+  const std::pair<int, std::vector<int>> cases[] = {{50, {1, 2, 5, 7, 10}}, {1500, {1, 2, 4, 6, 8}}, {22500, {1, 2, 3, 4}}};
   for (const auto& [nb, tl] : cases)
     for (int t : tl)
       benchmark::RegisterBenchmark(("scaling/NB=" + std::to_string(nb) + "/tiles=" + std::to_string(t)).c_str(),
