@@ -35,7 +35,9 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
     VelocityVerlet vv;
     const double dt = sys.default_time_step(o->dt_fraction);
     const auto t0 = std::chrono::steady_clock::now();
-    for (long long k = 0; k < o->steps; ++k) vv.step(sys, dt);
+    // as the protocol steps between its samples: the last half kick waits for the next step
+    for (long long k = 0; k < o->steps; ++k) vv.step_and_continue(sys, dt);
+    vv.sync(sys);
     if (o->steps == 0) sys.compute_forces();
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!o->out.empty()) {

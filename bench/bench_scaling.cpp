@@ -53,7 +53,8 @@ void scaling(benchmark::State& st, int nb, int tiles) {
   for (int k = 0; k < 3; ++k) vv.step(sys, dt);
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_seconds();
-  for (auto _ : st) vv.step(sys, dt);
+  for (auto _ : st) vv.step_and_continue(sys, dt);  // as the protocol steps between samples
+  vv.sync(sys);
   const double cpu = cpu_seconds() - c0;
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double n = double(sys.particles.size()), it = double(st.iterations());

@@ -78,7 +78,9 @@ class Driver {
   std::int64_t steps() const { return steps_; }
 
  private:
-  void advance(const std::string& stage, double fraction);
+  /// One step; `more`: the caller steps again right away without looking at the state, so the
+  /// stepper may leave its last half kick pending (never on a sampling step).
+  void advance(const std::string& stage, double fraction, bool more);
   void check_and_sample(const std::string& stage, double fraction);
   System& sys_;
   double dt_;

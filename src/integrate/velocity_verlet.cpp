@@ -13,7 +13,7 @@ namespace granmix {
 // does, makes the damping first order in dt; the predictor restores second order for the
 // restitution coefficient (tests/integrate/test_collision.cpp) at the cost of one scratch
 // array. Positions stay exactly those of velocity Verlet.
-void VelocityVerlet::step(System& sys, double dt) {
+void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
   Particles& p = sys.particles;
   if (sys.maintain()) {
     // storage was re-sorted (forces permuted with it); nothing of ours is live here
@@ -41,13 +41,23 @@ void VelocityVerlet::step(System& sys, double dt) {
   // over the particle arrays, which large (out-of-cache) systems pay for. Written in scalar
   // components: with Vec3 temporaries GCC 12 spilled them to the stack and reloaded them as
   // one 16-byte vector, a store-forwarding stall that made this loop 65% of a W2 step.
-  auto drift = [&](auto deform_tag) {
+  // A pending final kick of the previous step (step_and_continue) is applied first, in the
+  // same pass, with that step's dt/2: v(t) = v(t-dt/2) + (dt_prev/2) a(t), exactly as its own
+  // pass would have.
+  const double hp = pending_h_;
+  auto drift = [&](auto deform_tag, auto pending_tag) {
     constexpr bool kDeform = decltype(deform_tag)::value;
+    constexpr bool kPending = decltype(pending_tag)::value;
     double vmax2 = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
+      double ux = v[i].x, uy = v[i].y, uz = v[i].z;
+      if constexpr (kPending) {
+        const double b = hp * im[i];
+        ux += b * f[i].x, uy += b * f[i].y, uz += b * f[i].z;
+      }
       const double a = h * im[i];
       const double kx = a * f[i].x, ky = a * f[i].y, kz = a * f[i].z;
-      const double vx = v[i].x + kx, vy = v[i].y + ky, vz = v[i].z + kz;
+      const double vx = ux + kx, vy = uy + ky, vz = uz + kz;
       vmax2 = std::max(vmax2, vx * vx + vy * vy + vz * vz);
       double px = x[i].x + dt * vx, py = x[i].y + dt * vy, pz = x[i].z + dt * vz;
       if constexpr (kDeform) {  // affine remap (positions are wrapped at list rebuilds)
@@ -63,17 +73,39 @@ void VelocityVerlet::step(System& sys, double dt) {
     }
     return vmax2;
   };
-  const double vmax2 = deform ? drift(std::true_type{}) : drift(std::false_type{});
+  const double vmax2 = deform ? (kick_pending_ ? drift(std::true_type{}, std::true_type{})
+                                              : drift(std::true_type{}, std::false_type{}))
+                              : (kick_pending_ ? drift(std::false_type{}, std::true_type{})
+                                               : drift(std::false_type{}, std::false_type{}));
+  kick_pending_ = false;
   // every particle moved by dt |v_half| (peculiar; the affine part the list handles itself):
   // tell the list, so it can skip its displacement check while that cannot matter
   sys.neighbor_list().report_motion_bound(dt * std::sqrt(vmax2) * (deform ? std::max({s.x, s.y, s.z}) : 1.0));
   sys.add_contact_forces(vp);
-  for (std::size_t i = 0; i < n; ++i) {
+  kick_pending_ = true;
+  pending_h_ = h;
+  if (!leave_kick) sync(sys);
+  sys.time += dt;
+  ++sys.step;
+}
+
+void VelocityVerlet::sync(System& sys) {
+  if (!kick_pending_) return;
+  Particles& p = sys.particles;
+  Vec3* v = p.velocity.data();
+  const Vec3* f = p.force.data();
+  const double* im = p.inv_mass.data();
+  const double h = pending_h_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
     const double a = h * im[i];
     v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
   }
-  sys.time += dt;
-  ++sys.step;
+  kick_pending_ = false;
+}
+
+void VelocityVerlet::reset() {
+  if (kick_pending_) throw std::logic_error("velocity-verlet: reset() with a half kick pending (call sync() first)");
+  have_forces_ = false;
 }
 
 std::unique_ptr<Stepper> make_stepper(const std::string& name) {

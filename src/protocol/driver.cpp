@@ -77,11 +77,15 @@ void Driver::check_and_sample(const std::string& stage, double fraction) {
   for (auto* o : observers_) o->sample(sys_, stage, fraction);
 }
 
-void Driver::advance(const std::string& stage, double fraction) {
-  if (sys_.time + dt_ >= next_sample_) sys_.request_stats();  // measured in the pair loop of this step
-  stepper_->step(sys_, dt_);
+void Driver::advance(const std::string& stage, double fraction, bool more) {
+  const bool sampling = sys_.time + dt_ >= next_sample_;
+  if (sampling) sys_.request_stats();  // measured in the pair loop of this step
+  // between steps that nobody looks at, the stepper may keep its last half kick for the next
+  if (more && !sampling) stepper_->step_and_continue(sys_, dt_);
+  else stepper_->step(sys_, dt_);
   ++steps_;
   if (sys_.time >= next_sample_) {
+    stepper_->sync(sys_);
     next_sample_ = sys_.time + sample_every_;
     check_and_sample(stage, fraction);
   }
@@ -91,7 +95,7 @@ void Driver::run(double duration, const std::string& stage) {
   sys_.stage = stage;
   sys_.box.set_isotropic_strain_rate(0.0);
   const std::int64_t n = std::int64_t(std::llround(duration / dt_));
-  for (std::int64_t k = 0; k < n; ++k) advance(stage, double(k + 1) / double(n));
+  for (std::int64_t k = 0; k < n; ++k) advance(stage, double(k + 1) / double(n), k + 1 < n);
 }
 
 void Driver::deform_to(double nu_target, double rate_v, const std::string& stage) {
@@ -109,11 +113,11 @@ void Driver::deform_to(double nu_target, double rate_v, const std::string& stage
     const double step_lnv = 3.0 * per_axis * dt_;
     if (std::abs(remaining) <= std::abs(step_lnv)) {
       sys_.box.set_isotropic_strain_rate(remaining / (3.0 * dt_));
-      advance(stage, 1.0);
+      advance(stage, 1.0, false);
       break;
     }
     sys_.box.set_isotropic_strain_rate(per_axis);
-    advance(stage, std::log(sys_.volume_fraction() / nu_start) / total);
+    advance(stage, std::log(sys_.volume_fraction() / nu_start) / total, true);
   }
   sys_.box.set_isotropic_strain_rate(0.0);
   // land exactly on the target despite rounding of the exponentials
@@ -132,7 +136,7 @@ RelaxResult Driver::relax_damped(const RelaxCriteria& c, const std::string& stag
   const std::int64_t every = std::max<std::int64_t>(1, std::llround(c.check_every / dt_));
   while (true) {
     for (std::int64_t k = 0; k < every; ++k)
-      advance(stage, std::min(1.0, (sys_.time - t0) / c.max_time));
+      advance(stage, std::min(1.0, (sys_.time - t0) / c.max_time), k + 1 < every);
     const double elapsed = sys_.time - t0;
     if (elapsed < c.min_time) continue;
     const double pe = sys_.stats().potential;

@@ -72,6 +72,62 @@ TEST(Driver, DeformLandsExactlyOnTheTargetAndTheStrainRateIsVolumetric) {
   EXPECT_NEAR(sys.volume_fraction(), 0.35, 1e-12);
 }
 
+// The Driver lets velocity Verlet defer its final half kick between steps that nobody samples.
+// A Driver whose stepper never defers must give the same trajectory bit for bit, and every
+// observer must see the same (synced) states.
+namespace {
+class NeverDefer final : public Stepper {
+ public:
+  std::string name() const override { return "never-defer"; }
+  void step(System& sys, double dt) override { vv_.step(sys, dt); }
+  void reset() override { vv_.reset(); }
+
+ private:
+  VelocityVerlet vv_;  // step_and_continue() falls back to step()
+};
+struct KineticRecorder final : Observer {
+  std::vector<double> ke, x0;
+  void sample(const System& sys, const std::string&, double) override {
+    ke.push_back(sys.kinetic_energy());
+    x0.push_back(sys.particles.velocity[0].x);
+  }
+};
+}  // namespace
+
+TEST(Driver, DeferredKicksGiveTheTrajectoryOfPlainStepsAndSyncedSamples) {
+  MixtureConfig m;
+  m.n_a = 100;
+  m.n_b = 300;
+  m.r_a = 1.5e-3;
+  const Snapshot gas = make_random_gas(m, Material{}, 0.3, 0.1);
+  std::vector<std::vector<double>> ke, vx;
+  std::vector<Snapshot> final_state;
+  for (bool defer : {true, false}) {
+    System sys(gas);
+    const double tc = sys.material.contact_duration(1.5e-3, 1.5e-3);
+    Driver d(sys, sys.default_time_step(), 3 * tc,
+             defer ? make_stepper("velocity-verlet") : std::unique_ptr<Stepper>(new NeverDefer));
+    KineticRecorder rec;
+    d.add_observer(&rec);
+    d.deform_to(0.5, 5e-2 / tc, "compress");
+    d.run(20 * tc, "run");
+    RelaxCriteria c;
+    c.max_time = 30 * tc;
+    c.check_every = 7 * tc;
+    d.relax_damped(c, "relax");
+    ke.push_back(rec.ke);
+    vx.push_back(rec.x0);
+    final_state.push_back(sys.snapshot());
+  }
+  ASSERT_GT(ke[0].size(), 10u);
+  EXPECT_EQ(ke[0], ke[1]);
+  EXPECT_EQ(vx[0], vx[1]);
+  for (std::size_t i = 0; i < gas.size(); ++i) {
+    ASSERT_EQ(final_state[0].position[i].x, final_state[1].position[i].x) << i;
+    ASSERT_EQ(final_state[0].velocity[i].y, final_state[1].velocity[i].y) << i;
+  }
+}
+
 TEST(Driver, UnstableTimeStepStopsWithACauseAndASuggestion) {
   MixtureConfig m;
   m.n_a = 100;
