@@ -8,9 +8,9 @@ cd "$(dirname "$0")/../.."
 out=${1:-runs/paper}
 G=${GRANMIX:-build/release/granmix}
 mkdir -p docs/data/paper
-# 1. both seeds up to N_B = 4000, cheapest first (about 1.5 hours on 2 cores)
+# 1. both seeds up to N_B = 4000, cheapest first (about 6 min on 2 cores, engine of bef2e03)
 $G sweep examples/paper-seed2.toml --out "$out"
-# 2. the whole N_B range, seed 1 (N_B = 22500 alone takes about 1.5 hours)
+# 2. the whole N_B range, seed 1 (about 27 min; N_B = 22500 alone takes as long)
 $G sweep examples/paper.toml --out "$out"
 # 3. one table of every finished run, both seeds
 sed -e 's/^seeds = .*/seeds = [1, 2]/' examples/paper.toml > "$out/all.toml"
