@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <numeric>
 #include <stdexcept>
 
@@ -102,6 +101,12 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
   };
   PairForce pf;
   const std::size_t np = list.pairs.size();
+  auto prefetch_j = [&](std::uint32_t j) {  // what the pair loop reads of j (and writes, f_j)
+    __builtin_prefetch(&x[j]);
+    __builtin_prefetch(&v[j]);
+    __builtin_prefetch(&r[j]);
+    if constexpr (kForces) __builtin_prefetch(&f[j], 1);
+  };
   if constexpr (kRows) {
     const std::uint32_t* off = list.offsets.data();
     for (const std::uint32_t i : list.rows) {
@@ -110,13 +115,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
       const double ri = r[i];
       Vec3 fi{0, 0, 0};
       for (std::uint32_t k = k0; k < k1; ++k) {
-        if (kPrefetch && k + kPrefetchAhead < np) {
-          const std::uint32_t jn = pairs[k + kPrefetchAhead].j;
-          __builtin_prefetch(&x[jn]);
-          __builtin_prefetch(&v[jn]);
-          __builtin_prefetch(&r[jn]);
-          if constexpr (kForces) __builtin_prefetch(&f[jn], 1);
-        }
+        if (kPrefetch && k + kPrefetchAhead < np) prefetch_j(pairs[k + kPrefetchAhead].j);
         const std::uint32_t j = pairs[k].j;
         const Vec3 d = xi - x[j] + shift[img[k]];
         // relative velocity including the affine field of the deforming box
@@ -132,12 +131,8 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
   } else {
     for (std::size_t k = 0; k < np; ++k) {
       if (kPrefetch && k + kPrefetchAhead < np) {
-        const std::uint32_t in = pairs[k + kPrefetchAhead].i, jn = pairs[k + kPrefetchAhead].j;
-        __builtin_prefetch(&x[in]);
-        __builtin_prefetch(&x[jn]);
-        __builtin_prefetch(&v[jn]);
-        __builtin_prefetch(&r[jn]);
-        if constexpr (kForces) __builtin_prefetch(&f[jn], 1);
+        __builtin_prefetch(&x[pairs[k + kPrefetchAhead].i]);
+        prefetch_j(pairs[k + kPrefetchAhead].j);
       }
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const Vec3 d = x[i] - x[j] + shift[img[k]];

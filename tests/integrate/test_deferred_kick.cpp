@@ -13,13 +13,7 @@ using namespace granmix::testing;
 namespace {
 
 System make_system() {
-  PackingSpec spec;
-  spec.n_a = 80;
-  spec.n_b = 400;
-  spec.size_ratio = 0.25;
-  spec.nu = 0.62;
-  spec.seed = 21;
-  Snapshot s = random_packing(spec);
+  Snapshot s = random_packing({.n_a = 80, .n_b = 400, .size_ratio = 0.25, .nu = 0.62, .seed = 21});
   s.material = paper_material(1.0, 0.1);
   random_velocities(s, 0.05, 4);
   SystemOptions opt;
