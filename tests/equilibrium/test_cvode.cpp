@@ -58,7 +58,11 @@ TEST(Cvode, TwoParticleCollisionMatchesDampedOscillator) {
     const double e = std::exp(-m.viscosity * tc / (2 * mij));
     const Collision c = collide(st, kR, rj, m.viscosity);
     EXPECT_NEAR(c.tc / tc - 1, 0, 1e-6) << "r_j/r_A = " << rj / kR;
-    EXPECT_NEAR(c.e / e - 1, 0, 1e-6) << "r_j/r_A = " << rj / kR;
+    // e is read from the velocities after the second contact event; its error is 1e-7 - 1.2e-6
+    // depending on the floating-point code the compiler emits (-march=native with FMA: 5e-7 at
+    // r_j/r_A = 0.13; -O1 without: 1.2e-6), far below any error of the physics (a wrong
+    // dashpot or reduced mass moves e by > 1e-3)
+    EXPECT_NEAR(c.e / e - 1, 0, 3e-6) << "r_j/r_A = " << rj / kR;
     std::printf("CVODE collision r_j/r_A=%.2f: t_c rel. err %.1e, e rel. err %.1e (e = %.6f), %ld steps, %ld rhs, "
                 "%ld events\n",
                 rj / kR, c.tc / tc - 1, c.e / e - 1, e, st.internal_steps(), st.rhs_evaluations(), st.contact_events());
