@@ -57,6 +57,16 @@ std::shared_ptr<CommonOptions> add_common_options(CLI::App& app, const char* con
   app.add_flag("--quiet", o->quiet, "no progress line");
   return o;
 }
+/// --out must be valid UTF-8: the summary line (JSON) names it, and a path JSON cannot hold
+/// would otherwise fail only after the whole run.
+void check_out_path(const std::string& out) {
+  try {
+    (void)nlohmann::json(out).dump();
+  } catch (const nlohmann::json::exception&) {
+    throw std::invalid_argument("--out: the path is not valid UTF-8 (granmix records paths as UTF-8 JSON): use a "
+                                "UTF-8 name");
+  }
+}
 void finish(const std::vector<nlohmann::json>& rows, const std::string& out) {
   print_table(rows);
   std::cout << nlohmann::json{{"states", rows.size()}, {"out", out}}.dump() << std::endl;
@@ -65,6 +75,7 @@ void finish(const std::vector<nlohmann::json>& rows, const std::string& out) {
 Register reg_run("run", "The paper's protocol for one mixture (resumes an interrupted run in DIR)", [](CLI::App& app) {
   auto o = add_common_options(app, "TOML configuration (an empty file is the paper's reference case)");
   return [o] {
+    check_out_path(o->out);
     RunOptions ro;
     ro.progress = !o->quiet;
     plug_certificate(ro);
@@ -75,12 +86,19 @@ Register reg_run("run", "The paper's protocol for one mixture (resumes an interr
 Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep]; resumable", [](CLI::App& app) {
   auto o = add_common_options(app, "TOML configuration with a [sweep] section");
   auto combine = std::make_shared<bool>(false);
-  app.add_flag("--combine-only", *combine,
-               "start no run: combine the finished runs of the grid into DIR/states.csv (partial results)");
-  return [o, combine] {
+  auto rerun = std::make_shared<bool>(false);
+  auto* c = app.add_flag("--combine-only", *combine,
+                         "start no run: combine the finished runs of the grid into DIR/states.csv (partial results)");
+  app.add_flag("--rerun-changed", *rerun,
+               "a run directory holding results of another configuration than the sweep gives it is renamed "
+               "DIR.stale-<time> (not deleted) and run again (default: an error naming the differing keys)")
+      ->excludes(c);
+  return [o, combine, rerun] {
+    check_out_path(o->out);
     RunOptions ro;
     ro.progress = !o->quiet;
     ro.combine_only = *combine;
+    ro.rerun_changed = *rerun;
     run_sweep(load_config(o->cfg), o->out, self_exe(), ro);
     finish(read_rows_csv((std::filesystem::path(o->out) / "states.csv").string()), o->out);
   };

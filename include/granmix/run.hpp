@@ -10,6 +10,7 @@
 
 #include "granmix/config.hpp"
 #include "granmix/snapshot.hpp"
+#include "granmix/system.hpp"
 
 namespace granmix {
 
@@ -42,6 +43,10 @@ struct RunOptions {
   /// Sweep only: start no run, combine the finished runs of the grid into states.csv (partial
   /// results of a sweep that is still running elsewhere, or of a grid only partly computed).
   bool combine_only = false;
+  /// Sweep only: a grid slot whose run directory holds results of a different configuration
+  /// is moved aside (renamed to DIR.stale-<UTC time>, never deleted) and run again; without
+  /// this the sweep stops with an error naming the slots and the differing keys.
+  bool rerun_changed = false;
 };
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,
@@ -51,6 +56,48 @@ std::vector<nlohmann::json> run_protocol(const RunConfig& cfg, const std::string
 /// Runs every (n_b, seed) of cfg.sweep as a child process `exe run ...` (cfg.sweep.jobs at a
 /// time) under outdir/runs/, skipping finished ones, then writes the combined outdir/states.csv.
 void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::string& exe, const RunOptions& opt = {});
+
+/// Lines "section.key: STORED -> WANTED" for every key whose value differs between two
+/// configurations as this build writes them (to_toml), the [sweep] section left out.
+std::vector<std::string> config_differences(const RunConfig& stored, const RunConfig& wanted);
+/// config_differences of DIR/config.toml (parsed by this build) and `wanted`; one entry saying
+/// so when the file is missing or unreadable.
+std::vector<std::string> stored_config_differences(const std::string& dir, const RunConfig& wanted);
+/// The differences joined by "; ".
+std::string join_differences(const std::vector<std::string>& differences);
+/// Whether DIR holds anything a run computed (checkpoints, states, tables); a directory with
+/// only config.toml (a start that failed before any work) or a sweep's input.toml and log.txt
+/// does not.
+bool run_has_results(const std::string& dir);
+/// DIR/states.csv and DIR/run.json exist (run.json is written last).
+bool run_is_finished(const std::string& dir);
+/// Renames `path` to PATH.SUFFIX-<UTC time> (a free name) and returns the new name.
+std::string move_aside(const std::string& path, const std::string& suffix);
+
+/// An exclusive, non-blocking lock on a directory: flock of DIR/.lock, which holds the pid of
+/// the holder. Throws std::runtime_error "DIR is in use by pid N" when another process holds
+/// it. Released when destroyed (or when the process dies); the file stays.
+class DirLock {
+ public:
+  explicit DirLock(const std::string& dir);
+  ~DirLock();
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+/// Test hook: when the environment variable GRANMIX_TEST_KILL_AFTER equals the file name of
+/// `path` (e.g. "prepared.h5", "unloaded.json", "state_nu0.8000.json"), the process sends
+/// itself SIGKILL. The runner calls it right after writing each checkpoint, so that tests can
+/// interrupt a run at an exact point instead of after a guessed time.
+void test_hook_after_write(const std::string& path);
+
+/// The System a stage of a run integrates for the state `s` (detector and skin of
+/// cfg.protocol; the masses of B multiplied by protocol.mass_scaling).
+System make_stage_system(const RunConfig& cfg, const Snapshot& s);
 
 /// Writes rows as CSV (union of keys; `first` columns in front) atomically.
 void write_rows_csv(const std::string& path, const std::vector<nlohmann::json>& rows,

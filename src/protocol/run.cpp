@@ -1,10 +1,16 @@
 // granmix run: the paper's protocol for one mixture, with checkpoints (section 3 of the paper,
 // spec.md "Protocol"). Layout of a run directory:
-//   config.toml            the resolved configuration (a resumed run must match it)
-//   checkpoint/prepared.h5 relaxed state at nu_0 after the preparation
+//   .lock                  held (flock) by the process writing the directory
+//   config.toml            the resolved configuration (a resumed run must match it); written
+//                          when the run starts, removed again if it fails before any work
+//   checkpoint/prepared_pv.csv + checkpoint/prepared.h5  p-V rows of the preparation, and the
+//                          relaxed state at nu_0 after it
 //   checkpoint/unload_nu*.h5 + checkpoint/unloaded.json  captured unloading states, nu_c
+//   checkpoint/timings.json  the stage timings so far (a resumed run adds its own)
 //   state_nu*.h5 + state_nu*.json  each relaxed state and its finished row
-//   pv.csv, states.csv, run.json   written when the run completes
+//   beta1_nu*.h5           the relaxed A-only state of each (remove_fines_state)
+//   pv.csv                 written with unloaded.json
+//   states.csv, run.json   written when the run completes (run.json last)
 #include "granmix/run.hpp"
 
 #include <chrono>
@@ -12,7 +18,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -23,6 +31,7 @@
 #include "granmix/mixture.hpp"
 #include "granmix/overlaps.hpp"
 #include "granmix/protocol.hpp"
+#include "granmix/pv_curve.hpp"
 #include "granmix/xdmf.hpp"
 #include "progress.hpp"
 
@@ -45,63 +54,7 @@ std::string nu_tag(double nu) {
   return o.str();
 }
 
-/// p_n below which the unloading packing counts as unjammed (spec.md: nu_c is where the
-/// pressure vanishes on the unloading branch).
-constexpr double kJammingThreshold = 1e-5;
-
 constexpr const char* kTypeName[3] = {"AA", "AB", "BB"};  // contact_type() order
-
-/// Samples of the p-V curve (every pv_every_tc) during the protocol.
-class PVRecorder final : public Observer {
- public:
-  void sample(const System& sys, const std::string& stage, double) override {
-    const double k = sys.material.stiffness;
-    rows.push_back({stage, sys.time, sys.volume_fraction(), sys.pressure(), 0.0, sys.kinetic_energy(),
-                    sys.stats().potential, double(sys.stats().contacts)});
-    rows.back().p_n = 2.0 * r_a * rows.back().P / k;
-  }
-  struct Row {
-    std::string stage;
-    double time, nu, P, p_n, ke, pe, contacts;
-  };
-  std::vector<Row> rows;
-  double r_a = 0;
-  std::string csv() const {
-    std::ostringstream o;
-    o.precision(10);
-    o << "stage,time,nu,P,p_n,kinetic_energy,potential_energy,contacts\n";
-    for (const auto& r : rows)
-      o << r.stage << ',' << r.time << ',' << r.nu << ',' << r.P << ',' << r.p_n << ',' << r.ke << ',' << r.pe << ','
-        << r.contacts << '\n';
-    return o.str();
-  }
-};
-
-/// nu_c from the unloading branch: where p_n first drops below `threshold` (linear
-/// interpolation between samples), and a linear fit of p_n(nu) over 1e-4 < p_n < 2e-3
-/// extrapolated to p_n = 0.
-std::pair<double, double> jamming_point(const std::vector<PVRecorder::Row>& rows, double threshold) {
-  double nu_thr = NAN;
-  const PVRecorder::Row* prev = nullptr;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  int n = 0;
-  for (const auto& r : rows) {
-    if (r.stage != "unload") continue;
-    if (std::isnan(nu_thr) && prev && prev->p_n >= threshold && r.p_n < threshold) {
-      const double t = (prev->p_n - threshold) / (prev->p_n - r.p_n);
-      nu_thr = prev->nu + t * (r.nu - prev->nu);
-    }
-    if (r.p_n > 1e-4 && r.p_n < 2e-3) { sx += r.nu; sy += r.p_n; sxx += r.nu * r.nu; sxy += r.nu * r.p_n; ++n; }
-    prev = &r;
-  }
-  double nu_fit = NAN;
-  if (n >= 3) {
-    const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-    const double a = (sy - b * sx) / n;
-    if (b > 0) nu_fit = -a / b;
-  }
-  return {nu_thr, nu_fit};
-}
 
 struct Stages {
   const RunConfig& cfg;
@@ -119,6 +72,9 @@ struct Stages {
     if (cfg.protocol.mass_scaling != 1.0) sys.scale_mass(kSpeciesB, cfg.protocol.mass_scaling);
     return sys;
   }
+  /// Relaxes the system of `d` by protocol.relax_method. The result's force_ratio is the
+  /// residual the stopping test used (FIRE: max |F_i| / <|f_c|> over every particle and
+  /// contact; damped: over the non-rattlers); `non_rattlers` gets the non-rattler one.
   Driver make_driver(System& sys) const {
     Driver d(sys, sys.default_time_step(cfg.protocol.dt_fraction), cfg.protocol.pv_every_tc * tc_aa);
     for (auto* o : observers) d.add_observer(o);
@@ -140,8 +96,12 @@ struct Stages {
     fo.dt0 = 0.0;  // FIRE picks its own step (uniform masses in the minimisation)
     return fo;
   }
-  RelaxResult relax(Driver& d, const std::string& stage) const {
-    if (cfg.protocol.relax_method == "damped") return d.relax_damped(criteria(), stage);
+  RelaxResult relax(Driver& d, const std::string& stage, double& non_rattlers) const {
+    if (cfg.protocol.relax_method == "damped") {
+      RelaxResult r = d.relax_damped(criteria(), stage);
+      non_rattlers = r.force_ratio;
+      return r;
+    }
     // FIRE minimises the elastic energy at fixed box (docs/equilibrium.md)
     System& sys = d.system();
     const FireResult fr = fire_relax(sys, fire_options(d, cfg.protocol.relax_force_tol));
@@ -151,14 +111,16 @@ struct Stages {
     r.steps = fr.steps;
     r.time = double(fr.steps) * d.dt();
     r.ke_ratio = 0.0;
-    r.force_ratio = static_residual(sys).max_force_ratio;
+    r.force_ratio = fr.residual;
+    non_rattlers = static_residual(sys).max_force_ratio;
     return r;
   }
 };
 
-json relax_json(const RelaxResult& r, double tc) {
-  return {{"converged", r.converged}, {"time_tc", r.time / tc}, {"steps", r.steps}, {"ke_ratio", r.ke_ratio},
-          {"force_ratio", r.force_ratio}, {"method", r.method}};
+json relax_json(const RelaxResult& r, double tc, double non_rattlers) {
+  return {{"converged", r.converged}, {"time_tc", r.time / tc},     {"steps", r.steps},
+          {"ke_ratio", r.ke_ratio},   {"force_ratio", r.force_ratio}, {"force_ratio_non_rattlers", non_rattlers},
+          {"method", r.method}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -191,7 +153,8 @@ json perturbation_modulus(const Stages& st, const Snapshot& relaxed, double dnu_
   const double sc = std::cbrt(nu / (nu + dnu));
   sys.scale_box({sc, sc, sc});
   Driver d = st.make_driver(sys);
-  const RelaxResult r1 = st.relax(d, "perturb " + tag);
+  double nr1 = 0;
+  const RelaxResult r1 = st.relax(d, "perturb " + tag, nr1);
   const auto p1 = elastic_pressure_by_type(sys);
   const double scale = 2.0 * reference_radius_A(relaxed.radius, relaxed.species) / sys.material.stiffness * nu / dnu;
   json out;
@@ -203,7 +166,7 @@ json perturbation_modulus(const Stages& st, const Snapshot& relaxed, double dnu_
   }
   out["K_perturbation"] = sum;
   out["K_contacts_changed"] = double(count_overlaps(sys)) - double(c0);
-  out["relax_perturb"] = relax_json(r1, st.tc_aa);
+  out["relax_perturb"] = relax_json(r1, st.tc_aa, nr1);
   out["K_perturbation_ok"] = r1.converged;
   out["K_perturbation_seconds"] = seconds_since(t0);
   return out;
@@ -307,7 +270,8 @@ StateResult relax_and_measure(const Stages& st, const Snapshot& start, double dn
                               const RunOptions::Certifier* certify, int relax_further = 0) {
   System sys = st.make_system(start);
   Driver d = st.make_driver(sys);
-  const RelaxResult r0 = st.relax(d, "relax " + tag);
+  double nr0 = 0;
+  const RelaxResult r0 = st.relax(d, "relax " + tag, nr0);
   StateResult out;
   out.relaxed = sys.snapshot();
   json checks = json::object();
@@ -338,7 +302,7 @@ StateResult relax_and_measure(const Stages& st, const Snapshot& start, double dn
   row = to_json_object(analyze_static(out.relaxed, st.cfg.protocol.detector));
   row.update(modulus_columns(st, out.relaxed, dnu_rel, tag));
   row.update(checks);
-  row["relax"] = relax_json(r0, st.tc_aa);
+  row["relax"] = relax_json(r0, st.tc_aa, nr0);
   return out;
 }
 
@@ -373,43 +337,146 @@ const std::vector<std::string>& state_columns() {
   return c;
 }
 
-std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  fs::create_directories(fs::path(outdir) / "checkpoint");
+namespace {
+
+bool is_number(const json& j, const char* k) {
+  auto it = j.find(k);
+  return it != j.end() && it->is_number();
+}
+bool is_number_or_null(const json& j, const char* k) {  // NaN is written as null
+  auto it = j.find(k);
+  return it != j.end() && (it->is_number() || it->is_null());
+}
+
+/// Why `row` (read from state_<tag>.json) cannot be the finished row of state `nu` of this
+/// mixture; empty when it can.
+std::string state_row_problem(const json& row, double nu, const MixtureConfig& M) {
+  if (!row.is_object()) return "not a JSON object";
+  for (const char* k : {"nu", "nu_nominal", "N_A_total", "N_B_total", "seed", "C_star", "p", "p_n"})
+    if (!is_number(row, k)) return std::string("key ") + k + " is missing or not a number";
+  for (const char* k : {"K", "nu_c"})
+    if (!is_number_or_null(row, k)) return std::string("key ") + k + " is missing or not a number";
+  if (!row.contains("K_method") || !row["K_method"].is_string()) return "key K_method is missing or not a string";
+  if (nu_tag(row["nu_nominal"].get<double>()) != nu_tag(nu))
+    return "nu_nominal = " + row["nu_nominal"].dump() + " is not the state of its file name (nu = " + nu_tag(nu) + ")";
+  if (row["N_A_total"].get<double>() != double(M.n_a) || row["N_B_total"].get<double>() != double(M.n_b))
+    return "N_A_total, N_B_total = " + row["N_A_total"].dump() + ", " + row["N_B_total"].dump() +
+           " are not this mixture's " + std::to_string(M.n_a) + ", " + std::to_string(M.n_b);
+  if (!row["seed"].is_number_integer() || row["seed"].get<std::uint64_t>() != M.seed)
+    return "seed = " + row["seed"].dump() + " is not this mixture's " + std::to_string(M.seed);
+  return "";
+}
+
+std::string unloaded_problem(const json& u) {
+  if (!u.is_object()) return "not a JSON object";
+  for (const char* k : {"nu_c", "nu_c_fit"})
+    if (!is_number_or_null(u, k)) return std::string("key ") + k + " is missing or not a number";
+  if (!u.contains("steps") || !u["steps"].is_number_integer()) return "key steps is missing or not an integer";
+  if (!is_number(u, "dt") || !(u["dt"].get<double>() > 0)) return "key dt is missing or not a positive number";
+  return "";
+}
+
+/// A checkpoint JSON file, when it parses and `problem` finds nothing wrong with it. An invalid
+/// one is not finished work: it is recomputed (its inputs are on disk, and the computation is
+/// deterministic, so the result is that of an uninterrupted run), and the file is moved aside
+/// (never deleted) with a warning naming it.
+std::optional<json> read_checkpoint_json(const std::string& path, const std::function<std::string(const json&)>& problem) {
+  if (!fs::exists(path)) return std::nullopt;
+  std::string why;
+  json j;
+  try {
+    j = json::parse(read_text(path));
+    why = problem(j);
+  } catch (const std::exception& e) {
+    why = std::string("not valid JSON: ") + e.what();
+  }
+  if (why.empty()) return j;
+  const std::string aside = move_aside(path, "invalid");
+  std::fprintf(stderr, "granmix: warning: %s is not a valid checkpoint (%s); moved to %s, computing it again\n",
+               path.c_str(), why.c_str(), aside.c_str());
+  return std::nullopt;
+}
+
+bool run_json_ok(const std::string& path) {
+  try {
+    const json j = json::parse(read_text(path));
+    return j.is_object() && j.contains("timings_s") && j["timings_s"].is_object();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+System make_stage_system(const RunConfig& cfg, const Snapshot& s) { return Stages(cfg).make_system(s); }
+
+namespace {
+
+std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt,
+                                      std::chrono::steady_clock::time_point wall0) {
+  const auto& P = cfg.protocol;
+  const auto& M = cfg.mixture;
+  const fs::path dir(outdir);
   // what identifies the run: everything but the [sweep] section (runs of different sweeps may
   // share a directory, one per (n_b, seed))
   RunConfig run_cfg = cfg;
   run_cfg.sweep = SweepConfig{};
   const std::string cfg_text = to_toml(run_cfg);
-  const std::string cfg_path = (fs::path(outdir) / "config.toml").string();
-  if (fs::exists(cfg_path)) {
-    // compare as parsed by this build: keys added since the run was started take their
-    // defaults, so a newer binary resumes an older run of the same configuration
-    std::string old_text;
-    try {
-      RunConfig old = parse_config(read_text(cfg_path), cfg_path);
-      old.sweep = SweepConfig{};
-      old_text = to_toml(old);
-    } catch (const std::exception&) {
-      old_text.clear();  // unreadable by this build: not the same configuration
-    }
-    if (old_text != cfg_text)
-      throw std::runtime_error("output directory " + outdir +
-                               " holds a run with a different configuration: use another --out or delete it");
+  const std::string cfg_path = (dir / "config.toml").string();
+  if (run_has_results(outdir)) {
+    const auto diff = stored_config_differences(outdir, run_cfg);
+    if (!diff.empty())
+      throw std::runtime_error("output directory " + outdir + " holds a run with a different configuration (" +
+                               join_differences(diff) + "): use another --out or delete it");
   } else {
-    write_file_atomically(cfg_path, cfg_text);
+    write_file_atomically(cfg_path, cfg_text);  // nothing computed yet: any earlier config.toml is no run
   }
-  const auto& P = cfg.protocol;
-  const auto& M = cfg.mixture;
-  ProgressLine progress(opt.label.empty() ? "[n_b=" + std::to_string(M.n_b) + "]" : opt.label, opt.progress);
-  PVRecorder pv;
-  pv.r_a = M.r_a;
-  if (P.accept_polished && !opt.certify)
-    throw std::runtime_error("protocol.accept_polished = true needs the KINSOL equilibrium certificate, and this "
-                             "granmix was built without SUNDIALS (GRANMIX_WITH_SUNDIALS=OFF)");
-  Stages st(cfg, {&progress, &pv});
-  // wall and CPU seconds per stage: on a shared machine the CPU time is the honest cost
+  const fs::path ck = dir / "checkpoint";
+  fs::create_directories(ck);
+  std::vector<double> nus = P.nu_states;
+  std::sort(nus.begin(), nus.end(), std::greater<>());
+  auto tag_of = [](double nu) { return "nu" + nu_tag(nu); };
+  auto row_path_of = [&](double nu) { return (dir / ("state_" + tag_of(nu) + ".json")).string(); };
+  auto unload_path_of = [&](double nu) { return (ck / ("unload_" + tag_of(nu) + ".h5")).string(); };
+
+  // ---- finished states (each one checked), and whether the whole run is finished ----
+  std::vector<std::optional<json>> done(nus.size());
+  bool all_done = true;
+  for (std::size_t i = 0; i < nus.size(); ++i) {
+    done[i] = read_checkpoint_json(row_path_of(nus[i]),
+                                   [&](const json& j) { return state_row_problem(j, nus[i], M); });
+    all_done = all_done && done[i].has_value();
+  }
+  const std::string unloaded_path = (ck / "unloaded.json").string();
+  const std::string run_json_path = (dir / "run.json").string();
+  if (all_done && run_is_finished(outdir) && run_json_ok(run_json_path)) {
+    std::fprintf(stderr, "granmix: %s holds the finished run of this configuration: nothing to do (its files are "
+                 "left as they are)\n", outdir.c_str());
+    std::vector<json> rows;
+    for (auto& r : done) rows.push_back(*r);
+    add_predictions(rows);
+    return rows;
+  }
+
+  // wall and CPU seconds per stage: on a shared machine the CPU time is the honest cost. An
+  // earlier session's timings (up to its last checkpoint) are kept and this one's added.
   json timings = json::object(), cpu_timings = json::object();
+  double earlier_cpu = 0, earlier_wall = 0;
+  const std::string timings_path = (ck / "timings.json").string();
+  if (auto t = read_checkpoint_json(timings_path, [](const json& j) -> std::string {
+        if (!j.is_object() || !j.contains("timings_s") || !j["timings_s"].is_object() || !j.contains("cpu_timings_s") ||
+            !j["cpu_timings_s"].is_object() || !is_number(j, "cpu_s") || !is_number(j, "wall_s"))
+          return "needs objects timings_s, cpu_timings_s and numbers cpu_s, wall_s";
+        return "";
+      })) {
+    timings = (*t)["timings_s"];
+    cpu_timings = (*t)["cpu_timings_s"];
+    earlier_cpu = (*t)["cpu_s"].get<double>();
+    earlier_wall = (*t)["wall_s"].get<double>();
+  }
+  auto totals = [&] {
+    return std::make_pair(earlier_cpu + process_cpu_s(), earlier_wall + seconds_since(wall0));
+  };
   auto lap = [&, t = std::chrono::steady_clock::now(), c = process_cpu_s()](const std::string& name) mutable {
     const auto now = std::chrono::steady_clock::now();
     const double cnow = process_cpu_s();
@@ -417,20 +484,39 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     cpu_timings[name] = cnow - c;
     t = now;
     c = cnow;
+    const auto [cpu, wall] = totals();
+    write_file_atomically(timings_path, json{{"timings_s", timings}, {"cpu_timings_s", cpu_timings}, {"cpu_s", cpu},
+                                             {"wall_s", wall}}.dump(1));
   };
-  const fs::path ck = fs::path(outdir) / "checkpoint";
-  std::vector<double> nus = P.nu_states;
-  std::sort(nus.begin(), nus.end(), std::greater<>());
+
+  ProgressLine progress(opt.label.empty() ? "[n_b=" + std::to_string(M.n_b) + "]" : opt.label, opt.progress);
+  PVRecorder pv;
+  pv.r_a = M.r_a;
+  Stages st(cfg, {&progress, &pv});
   json unloaded;
-  const std::string unloaded_path = (ck / "unloaded.json").string();
-  if (fs::exists(unloaded_path)) {
-    unloaded = json::parse(read_text(unloaded_path));
-  } else {
+  if (fs::exists(unloaded_path) || !all_done) {
+    std::optional<json> u = read_checkpoint_json(unloaded_path, unloaded_problem);
+    for (std::size_t i = 0; u && i < nus.size(); ++i)
+      if (!done[i] && !fs::exists(unload_path_of(nus[i]))) {
+        std::fprintf(stderr, "granmix: warning: %s is missing: loading and unloading again\n",
+                     unload_path_of(nus[i]).c_str());
+        u.reset();
+      }
+    if (u) unloaded = *u;
+  }
+  if (unloaded.is_null() && !all_done) {
     // ---- preparation: randomize, compress to nu_0, relax ----
     Snapshot prepared;
     const std::string prep_path = (ck / "prepared.h5").string();
+    const std::string prep_pv_path = (ck / "prepared_pv.csv").string();
+    std::string prep_pv_lines;  // the p-V rows of the preparation
     if (fs::exists(prep_path)) {
       prepared = read_snapshot(prep_path);
+      const std::string text = fs::exists(prep_pv_path) ? read_text(prep_pv_path) : "";
+      if (text.rfind(PVRecorder::header(), 0) == 0) prep_pv_lines = text.substr(std::string(PVRecorder::header()).size());
+      else
+        std::fprintf(stderr, "granmix: warning: %s is missing or has no pv.csv header: pv.csv will lack the rows of "
+                     "the preparation\n", prep_pv_path.c_str());
     } else {
       const double speed = P.gas_speed > 0 ? P.gas_speed : 2.0 * M.r_a / (100.0 * st.tc_aa);
       System sys = st.make_system(make_random_gas(M, cfg.material, P.nu_init, speed));
@@ -440,7 +526,12 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       d.run(P.relax_prep_tc * st.tc_aa, "relax nu_0");
       prepared = sys.snapshot();
       prepared.stage = "prepared";
+      prep_pv_lines = pv.rows_csv();
+      pv.rows.clear();
+      // the p-V rows first: prepared.h5 is what marks the stage as done
+      write_file_atomically(prep_pv_path, PVRecorder::header() + prep_pv_lines);
       write_snapshot(prep_path, prepared);
+      test_hook_after_write(prep_path);
       lap("prepare_s");
     }
     // ---- load to nu_max, unload to nu_0, capturing the states on the way down ----
@@ -452,33 +543,45 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       d.deform_to(nu, rate, "unload");
       Snapshot s = sys.snapshot();
       s.stage = "unload";
-      write_snapshot((ck / ("unload_nu" + nu_tag(nu) + ".h5")).string(), s);
+      write_snapshot(unload_path_of(nu), s);
+      test_hook_after_write(unload_path_of(nu));
     }
     d.deform_to(P.nu_0, rate, "unload");
     // a small or fine-rich packing can jam below nu_0: keep unloading until p_n vanishes
     auto jam = jamming_point(pv.rows, kJammingThreshold);
-    for (double nu = P.nu_0 - 0.005; std::isnan(jam.first) && nu > 0.5; nu -= 0.005) {
+    double nu_end = P.nu_0;
+    for (double nu = P.nu_0 - 0.005; std::isnan(jam.nu_c) && nu > 0.5; nu -= 0.005) {
       d.deform_to(nu, rate, "unload");
+      nu_end = nu;
       jam = jamming_point(pv.rows, kJammingThreshold);
     }
     lap("load_unload_s");
-    const auto [nu_c, nu_c_fit] = jam;
-    unloaded = {{"nu_c", nu_c}, {"nu_c_fit", nu_c_fit}, {"steps", d.steps()}, {"dt", d.dt()}};
-    write_file_atomically((fs::path(outdir) / "pv.csv").string(), pv.csv());
+    unloaded = {{"nu_c", jam.nu_c}, {"nu_c_fit", jam.nu_c_fit}, {"steps", d.steps()}, {"dt", d.dt()}};
+    if (!jam.note.empty()) {
+      // the states are still valid (nu_c is read off the p-V curve, nothing else depends on
+      // it), so the run goes on; the rows and run.json say why nu_c is missing
+      unloaded["nu_c_note"] = jam.note + " (unloaded to nu = " + std::to_string(nu_end) + ")";
+      std::fprintf(stderr, "granmix: warning: %s: nu_c is NaN: %s; the states and K are not affected, the "
+                   "predictions that need nu_c are NaN (column nu_c_note)\n", outdir.c_str(),
+                   unloaded["nu_c_note"].get<std::string>().c_str());
+    }
+    write_file_atomically((dir / "pv.csv").string(), PVRecorder::header() + prep_pv_lines + pv.rows_csv());
     write_file_atomically(unloaded_path, unloaded.dump(1));
+    test_hook_after_write(unloaded_path);
   }
   pv.rows.clear();
   st.observers = {&progress};  // relaxations are not part of the p-V curve
   // ---- every captured state: relax, analyse, perturb for K, and the beta -> 1 limit ----
   std::vector<json> rows;
-  for (double nu : nus) {
-    const std::string tag = "nu" + nu_tag(nu);
-    const std::string row_path = (fs::path(outdir) / ("state_" + tag + ".json")).string();
-    if (fs::exists(row_path)) {
-      rows.push_back(json::parse(read_text(row_path)));
+  for (std::size_t i = 0; i < nus.size(); ++i) {
+    const double nu = nus[i];
+    const std::string tag = tag_of(nu);
+    const std::string row_path = row_path_of(nu);
+    if (done[i]) {
+      rows.push_back(*done[i]);
       continue;
     }
-    const Snapshot captured = read_snapshot((ck / ("unload_" + tag + ".h5")).string());
+    const Snapshot captured = read_snapshot(unload_path_of(nu));
     StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
     json row = flatten(res.row);
     if (P.remove_fines_state) {
@@ -487,14 +590,15 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       Snapshot a_only;
       a_only.box = res.relaxed.box;
       a_only.material = res.relaxed.material;
-      for (std::size_t i = 0; i < res.relaxed.size(); ++i)
-        if (res.relaxed.species[i] == kSpeciesA) {
-          a_only.position.push_back(res.relaxed.position[i]);
-          a_only.radius.push_back(res.relaxed.radius[i]);
+      for (std::size_t k = 0; k < res.relaxed.size(); ++k)
+        if (res.relaxed.species[k] == kSpeciesA) {
+          a_only.position.push_back(res.relaxed.position[k]);
+          a_only.radius.push_back(res.relaxed.radius[k]);
           a_only.species.push_back(kSpeciesA);
-          a_only.velocity.push_back(res.relaxed.velocity.empty() ? Vec3{} : res.relaxed.velocity[i]);
+          a_only.velocity.push_back(res.relaxed.velocity.empty() ? Vec3{} : res.relaxed.velocity[k]);
         }
-      const json lim = flatten(relax_and_measure(st, a_only, P.dnu / nu, tag + " A only", nullptr).row);
+      StateResult lim_res = relax_and_measure(st, a_only, P.dnu / nu, tag + " A only", nullptr);
+      const json lim = flatten(lim_res.row);
       row["K_beta1"] = lim["K"];
       row["K_beta1_method"] = lim["K_method"];
       if (lim.contains("K_linear_ok")) row["K_beta1_linear"] = lim["K_linear_ok"] == true ? lim["K_linear"] : json(NAN);
@@ -502,6 +606,8 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
       row["nu_beta1"] = lim["nu"];
       row["C_star_beta1"] = lim["C_star"];
       row["p_beta1"] = lim["p"];
+      lim_res.relaxed.stage = "relaxed A only";
+      write_snapshot((dir / ("beta1_" + tag + ".h5")).string(), lim_res.relaxed);
     }
     row["N_B_total"] = M.n_b;
     row["N_A_total"] = M.n_a;
@@ -511,21 +617,26 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     row["nu_nominal"] = nu;
     row["nu_c"] = unloaded["nu_c"];
     row["nu_c_fit"] = unloaded["nu_c_fit"];
+    if (unloaded.contains("nu_c_note")) row["nu_c_note"] = unloaded["nu_c_note"];
     Snapshot out = res.relaxed;
     out.stage = "relaxed";
     for (auto& [k, v] : row.items())
       if (v.is_number()) out.attributes[k] = v.get<double>();
       else if (v.is_boolean()) out.attributes[k] = v.get<bool>() ? 1.0 : 0.0;
-    const std::string snap_path = (fs::path(outdir) / ("state_" + tag + ".h5")).string();
+    const std::string snap_path = (dir / ("state_" + tag + ".h5")).string();
     write_snapshot(snap_path, out);
     write_xdmf(snap_path, out);  // so ParaView opens the snapshot
     write_file_atomically(row_path, row.dump(1));
     rows.push_back(row);
     lap("state_" + tag + "_s");
+    test_hook_after_write(row_path);
   }
   progress.finish();
   add_predictions(rows);
-  write_rows_csv((fs::path(outdir) / "states.csv").string(), rows, state_columns());
+  const std::string states_path = (dir / "states.csv").string();
+  write_rows_csv(states_path, rows, state_columns());
+  test_hook_after_write(states_path);
+  const auto [cpu_s, wall_s] = totals();
   json info{{"version", GRANMIX_VERSION},
             {"config", cfg_text},
             {"seed", M.seed},
@@ -533,10 +644,49 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
             {"unloading", unloaded},
             {"timings_s", timings},
             {"cpu_timings_s", cpu_timings},
-            {"cpu_s", process_cpu_s()},
-            {"wall_s", seconds_since(wall0)}};
-  write_file_atomically((fs::path(outdir) / "run.json").string(), info.dump(1));
+            {"cpu_s", cpu_s},
+            {"wall_s", wall_s}};
+  write_file_atomically(run_json_path, info.dump(1));
   return rows;
+}
+
+}  // namespace
+
+std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const auto& P = cfg.protocol;
+  // refused before anything is written
+  if (P.accept_polished && !opt.certify)
+    throw std::runtime_error("protocol.accept_polished = true needs the KINSOL equilibrium certificate, and this "
+                             "granmix was built without SUNDIALS (GRANMIX_WITH_SUNDIALS=OFF)");
+  const fs::path dir(outdir);
+  const bool existed = fs::exists(dir);
+  fs::create_directories(dir);
+  // a start that fails before any work leaves nothing behind: no config.toml that would block
+  // the next start, and no directory if this call made it
+  auto undo_failed_start = [&] {
+    std::error_code ec;
+    if (run_has_results(outdir)) return;
+    fs::remove(dir / "config.toml", ec);
+    fs::remove(dir / "checkpoint", ec);  // only when empty
+    if (!existed) {
+      fs::remove(dir / ".lock", ec);
+      fs::remove(dir, ec);  // only when empty
+    }
+  };
+  std::optional<DirLock> lock;
+  try {
+    lock.emplace(outdir);
+  } catch (...) {
+    if (!existed) { std::error_code ec; fs::remove(dir, ec); }
+    throw;
+  }
+  try {
+    return run_protocol_locked(cfg, outdir, opt, wall0);
+  } catch (...) {
+    undo_failed_start();
+    throw;
+  }
 }
 
 void write_rows_csv(const std::string& path, const std::vector<json>& rows, const std::vector<std::string>& first) {

@@ -1,6 +1,9 @@
 // granmix sweep: one child process `granmix run` per (n_b, seed), cfg.sweep.jobs at a time.
 // Each child checkpoints its own run directory, so killing the sweep at any moment loses at
-// most the stage in progress; a finished run (its states.csv exists) is never recomputed.
+// most the stage in progress; a finished run (states.csv and run.json exist) of the
+// configuration the sweep gives its slot is never recomputed, and one of another
+// configuration is an error (or, with --rerun-changed, moved aside and run again). The sweep
+// holds OUT/.lock while it runs; every child holds its own run directory's lock.
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -12,7 +15,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 
+#include "granmix/atomic_file.hpp"
 #include "granmix/run.hpp"
 #include "progress.hpp"
 
@@ -22,21 +27,63 @@ using nlohmann::json;
 namespace granmix {
 
 void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::string& exe, const RunOptions& opt) {
-  fs::create_directories(fs::path(outdir) / "runs");
+  // --combine-only takes no lock: it tables the finished runs of a sweep that may still be
+  // running (and writes only OUT/states.csv, atomically)
+  std::optional<DirLock> lock;
+  if (!opt.combine_only) {
+    fs::create_directories(outdir);
+    lock.emplace(outdir);
+  }
   struct Job {
     int n_b;
     std::uint64_t seed;
     std::string dir;
   };
+  auto slot_config = [&](const Job& j) {
+    RunConfig c = cfg;
+    c.mixture.n_b = j.n_b;
+    c.mixture.seed = j.seed;
+    return c;
+  };
   std::vector<Job> todo, all;
-  std::size_t finished = 0;
   for (int nb : cfg.sweep.n_b)
-    for (auto seed : cfg.sweep.seeds) {
-      const std::string dir = (fs::path(outdir) / "runs" / ("nb" + std::to_string(nb) + "_seed" + std::to_string(seed))).string();
-      all.push_back({nb, seed, dir});
-      if (fs::exists(fs::path(dir) / "states.csv")) ++finished;
-      else if (!opt.combine_only) todo.push_back(all.back());
+    for (auto seed : cfg.sweep.seeds)
+      all.push_back({nb, seed, (fs::path(outdir) / "runs" / ("nb" + std::to_string(nb) + "_seed" + std::to_string(seed))).string()});
+  // every slot that holds results must hold this sweep's configuration for it (compared as
+  // parsed by this build, like `run` does), whether it is finished or not
+  std::string stale;
+  std::size_t n_stale = 0;
+  for (const auto& j : all) {
+    if (!fs::exists(j.dir) || !run_has_results(j.dir)) continue;
+    RunConfig want = slot_config(j);
+    want.sweep = SweepConfig{};
+    const auto diff = stored_config_differences(j.dir, want);
+    if (diff.empty()) continue;
+    if (opt.rerun_changed && !opt.combine_only) {
+      std::string aside;
+      {
+        DirLock held(j.dir);  // not while a run writes there
+        aside = move_aside(j.dir, "stale");
+      }
+      std::fprintf(stderr, "sweep: %s holds a run of another configuration (%s): moved to %s, running it again\n",
+                   j.dir.c_str(), join_differences(diff).c_str(), aside.c_str());
+      continue;
     }
+    ++n_stale;
+    stale += "\n  " + j.dir + ": " + join_differences(diff);
+  }
+  if (n_stale)
+    throw std::runtime_error(
+        "sweep: " + std::to_string(n_stale) + " run director" + (n_stale == 1 ? "y holds" : "ies hold") +
+        " results of another configuration than this sweep gives them (stored -> this sweep):" + stale +
+        (opt.combine_only ? "\nnone was combined; use another --out"
+                          : "\nrerun with --rerun-changed to move them aside (renamed DIR.stale-<time>, not deleted) "
+                            "and compute them again, or use another --out"));
+  std::size_t finished = 0;
+  for (const auto& j : all) {
+    if (run_is_finished(j.dir)) ++finished;
+    else if (!opt.combine_only) todo.push_back(j);
+  }
   // longest first: the cost grows with n_b (more particles and a smaller time step)
   const bool longest_first = cfg.sweep.order == "longest-first";
   std::stable_sort(todo.begin(), todo.end(),
@@ -49,14 +96,10 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
   const auto t0 = std::chrono::steady_clock::now();
   auto launch = [&](const Job& j) {
     fs::create_directories(j.dir);
-    RunConfig c = cfg;
-    c.mixture.n_b = j.n_b;
-    c.mixture.seed = j.seed;
-    const std::string cpath = (fs::path(j.dir) / "input.toml").string();
-    {
-      std::ofstream o(cpath);
-      o << to_toml(c);
-    }
+    const std::string cpath = fs::absolute(fs::path(j.dir) / "input.toml").string();
+    write_file_atomically(cpath, to_toml(slot_config(j)));
+    // absolute paths and --out=: a directory named like an option stays a path
+    const std::string out_arg = "--out=" + fs::absolute(j.dir).string();
     const std::string log = (fs::path(j.dir) / "log.txt").string();
     const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
@@ -67,7 +110,7 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
       std::FILE* f = std::freopen(log.c_str(), "a", stdout);
       (void)f;
       ::dup2(STDOUT_FILENO, STDERR_FILENO);
-      ::execl(exe.c_str(), exe.c_str(), "run", cpath.c_str(), "--out", j.dir.c_str(), "--quiet", (char*)nullptr);
+      ::execl(exe.c_str(), exe.c_str(), "run", out_arg.c_str(), "--quiet", "--", cpath.c_str(), (char*)nullptr);
       ::_exit(127);
     }
     running[pid] = j;
@@ -96,9 +139,8 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
   // combine every finished run
   std::vector<json> rows;
   for (const auto& j : all) {
-    const fs::path p = fs::path(j.dir) / "states.csv";
-    if (!fs::exists(p)) continue;
-    for (auto& r : read_rows_csv(p.string())) rows.push_back(r);
+    if (!run_is_finished(j.dir)) continue;
+    for (auto& r : read_rows_csv((fs::path(j.dir) / "states.csv").string())) rows.push_back(r);
   }
   std::sort(rows.begin(), rows.end(), [](const json& a, const json& b) {
     auto key = [](const json& r) {
@@ -106,6 +148,7 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
     };
     return key(a) < key(b);
   });
+  fs::create_directories(outdir);
   write_rows_csv((fs::path(outdir) / "states.csv").string(), rows, state_columns());
   if (failed) throw std::runtime_error("sweep: " + std::to_string(failed) + " run(s) failed (see runs/*/log.txt); rerun the same command to retry them");
 }

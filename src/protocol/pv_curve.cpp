@@ -1,0 +1,72 @@
+#include "granmix/pv_curve.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace granmix {
+
+void PVRecorder::sample(const System& sys, const std::string& stage, double) {
+  const double k = sys.material.stiffness;
+  rows.push_back({stage, sys.time, sys.volume_fraction(), sys.pressure(), 0.0, sys.kinetic_energy(),
+                  sys.stats().potential, double(sys.stats().contacts)});
+  rows.back().p_n = 2.0 * r_a * rows.back().P / k;
+}
+
+const char* PVRecorder::header() { return "stage,time,nu,P,p_n,kinetic_energy,potential_energy,contacts\n"; }
+
+std::string PVRecorder::rows_csv() const {
+  std::ostringstream o;
+  o.precision(10);
+  for (const auto& r : rows)
+    o << r.stage << ',' << r.time << ',' << r.nu << ',' << r.P << ',' << r.p_n << ',' << r.ke << ',' << r.pe << ','
+      << r.contacts << '\n';
+  return o.str();
+}
+
+std::string PVRecorder::csv() const { return header() + rows_csv(); }
+
+JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double threshold) {
+  double nu_thr = NAN;
+  const PVRecorder::Row* prev = nullptr;
+  const PVRecorder::Row* first = nullptr;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (const auto& r : rows) {
+    if (r.stage != "unload") continue;
+    if (!first) first = &r;
+    if (std::isnan(nu_thr) && prev && prev->p_n >= threshold && r.p_n < threshold) {
+      const double t = (prev->p_n - threshold) / (prev->p_n - r.p_n);
+      nu_thr = prev->nu + t * (r.nu - prev->nu);
+    }
+    if (r.p_n > 1e-4 && r.p_n < 2e-3) { sx += r.nu; sy += r.p_n; sxx += r.nu * r.nu; sxy += r.nu * r.p_n; ++n; }
+    prev = &r;
+  }
+  double nu_fit = NAN;
+  double b = NAN;
+  if (n >= 3) {
+    b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    const double a = (sy - b * sx) / n;
+    if (b > 0) nu_fit = -a / b;
+  }
+  JammingPoint out{nu_thr, nu_fit, ""};
+  std::ostringstream note;
+  note.precision(6);
+  if (std::isnan(nu_thr)) {
+    if (!first) note << "nu_c: no unloading sample";
+    else if (first->p_n < threshold)
+      note << "nu_c: p_n = " << first->p_n << " < " << threshold << " already at the first unloading sample (nu = "
+           << first->nu << "), so no crossing of the threshold was sampled";
+    else
+      note << "nu_c: p_n stayed >= " << threshold << " at every unloading sample (last p_n = " << prev->p_n
+           << " at nu = " << prev->nu << ")";
+  }
+  if (std::isnan(nu_fit)) {
+    if (!note.str().empty()) note << "; ";
+    if (n < 3) note << "nu_c_fit: " << n << " unloading sample(s) with 1e-4 < p_n < 2e-3 (need 3)";
+    else note << "nu_c_fit: the fitted slope dp_n/dnu = " << b << " is not positive";
+  }
+  out.note = note.str();
+  return out;
+}
+
+}  // namespace granmix

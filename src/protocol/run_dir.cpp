@@ -1,0 +1,153 @@
+// What a run directory holds and who may write to it: the stored configuration compared key
+// by key, the files that mean work was done, the exclusive lock, the test hook.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "granmix/run.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granmix {
+namespace {
+
+/// "section.key" -> value text of the lines of to_toml, the [sweep] section left out.
+std::map<std::string, std::string> toml_keys(const RunConfig& c) {
+  RunConfig r = c;
+  r.sweep = SweepConfig{};
+  std::map<std::string, std::string> out;
+  std::istringstream in(to_toml(r));
+  std::string line, section;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line.front() == '[' && line.back() == ']') {
+      section = line.substr(1, line.size() - 2);
+      continue;
+    }
+    if (section == "sweep") continue;
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    out[section + "." + line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> config_differences(const RunConfig& stored, const RunConfig& wanted) {
+  const auto a = toml_keys(stored), b = toml_keys(wanted);
+  std::vector<std::string> out;
+  for (const auto& [k, v] : b) {
+    auto it = a.find(k);
+    if (it == a.end()) out.push_back(k + ": (absent) -> " + v);
+    else if (it->second != v) out.push_back(k + ": " + it->second + " -> " + v);
+  }
+  for (const auto& [k, v] : a)
+    if (!b.count(k)) out.push_back(k + ": " + v + " -> (absent)");
+  return out;
+}
+
+std::vector<std::string> stored_config_differences(const std::string& dir, const RunConfig& wanted) {
+  const fs::path p = fs::path(dir) / "config.toml";
+  if (!fs::exists(p)) return {"config.toml: missing (the directory holds run files but no configuration)"};
+  try {
+    // parsed by this build: keys added since the run was started take their defaults, so a
+    // newer binary accepts an older run of the same configuration
+    // the stored [sweep] section (defaults, not part of the run) is left out, so that the
+    // run's keys alone decide
+    std::ifstream in(p);
+    std::string line, kept;
+    bool in_sweep = false;
+    while (std::getline(in, line)) {
+      const auto b = line.find_first_not_of(" \t");
+      if (b != std::string::npos && line[b] == '[' && line.find('=') == std::string::npos)
+        in_sweep = line.compare(b, 7, "[sweep]") == 0;
+      if (!in_sweep) kept += line + "\n";
+    }
+    return config_differences(parse_config(kept, p.string()), wanted);
+  } catch (const std::exception& e) {
+    return {"config.toml: unreadable by this build (" + std::string(e.what()) + ")"};
+  }
+}
+
+std::string join_differences(const std::vector<std::string>& d) {
+  std::string s;
+  for (const auto& x : d) s += (s.empty() ? "" : "; ") + x;
+  return s;
+}
+
+bool run_has_results(const std::string& dir) {
+  const fs::path d(dir);
+  for (const char* f : {"states.csv", "run.json", "pv.csv", "checkpoint/prepared.h5", "checkpoint/unloaded.json"})
+    if (fs::exists(d / f)) return true;
+  std::error_code ec;
+  for (const fs::path& sub : {d, d / "checkpoint"})
+    for (fs::directory_iterator it(sub, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.rfind("state_nu", 0) == 0 || name.rfind("unload_nu", 0) == 0 || name.rfind("beta1_nu", 0) == 0)
+        return true;
+    }
+  return false;
+}
+
+bool run_is_finished(const std::string& dir) {
+  return fs::exists(fs::path(dir) / "states.csv") && fs::exists(fs::path(dir) / "run.json");
+}
+
+std::string utc_stamp() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return buf;
+}
+
+std::string move_aside(const std::string& path, const std::string& suffix) {
+  std::string to = path + "." + suffix + "-" + utc_stamp();
+  for (int k = 2; fs::exists(to); ++k) to = path + "." + suffix + "-" + utc_stamp() + "-" + std::to_string(k);
+  fs::rename(path, to);
+  return to;
+}
+
+DirLock::DirLock(const std::string& dir) : path_((fs::path(dir) / ".lock").string()) {
+  // O_CLOEXEC: a sweep's child runs must not inherit (and so keep) the sweep's lock
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot create the lock file " + path_ + ": " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (err != EWOULDBLOCK) throw std::runtime_error("cannot lock " + path_ + ": " + std::strerror(err));
+    const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : "?";
+    throw std::runtime_error(dir + " is in use by pid " + pid.substr(0, pid.find('\n')) +
+                             " (another granmix run or sweep writes there; wait for it or use another --out)");
+  }
+  const std::string me = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) != ssize_t(me.size())) {
+    // the lock holds without the pid; only the message of a second process would lack it
+  }
+}
+
+DirLock::~DirLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void test_hook_after_write(const std::string& path) {
+  const char* want = std::getenv("GRANMIX_TEST_KILL_AFTER");
+  if (want && *want && fs::path(path).filename().string() == want) ::raise(SIGKILL);
+}
+
+}  // namespace granmix
