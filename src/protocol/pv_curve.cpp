@@ -52,7 +52,8 @@ JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double thre
   std::ostringstream note;
   note.precision(6);
   if (std::isnan(nu_thr)) {
-    if (!first) note << "nu_c: no unloading sample";
+    if (!first) note << "nu_c: the p-V curve has no sample of the unloading (it is sampled every protocol.pv_every_tc; "
+              "lower that or protocol.strain_rate_tc)";
     else if (first->p_n < threshold)
       note << "nu_c: p_n = " << first->p_n << " < " << threshold << " already at the first unloading sample (nu = "
            << first->nu << "), so no crossing of the threshold was sampled";
