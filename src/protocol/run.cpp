@@ -531,8 +531,8 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
       // the p-V rows first: prepared.h5 is what marks the stage as done
       write_file_atomically(prep_pv_path, PVRecorder::header() + prep_pv_lines);
       write_snapshot(prep_path, prepared);
-      test_hook_after_write(prep_path);
       lap("prepare_s");
+      test_hook_after_write(prep_path);
     }
     // ---- load to nu_max, unload to nu_0, capturing the states on the way down ----
     System sys = st.make_system(prepared);

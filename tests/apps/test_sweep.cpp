@@ -1,16 +1,20 @@
 // `granmix sweep` end to end through the real binary: a small grid runs on two processes into
-// one states.csv; a rerun recomputes nothing; a sweep killed at an arbitrary moment leaves no
-// half-written result and the same command finishes it; --combine-only starts nothing.
+// one states.csv; a rerun recomputes nothing; a run killed in the middle (the test hook
+// GRANMIX_TEST_KILL_AFTER: the run SIGKILLs itself right after writing the named checkpoint)
+// leaves no half-written result and the same command finishes it; --combine-only starts
+// nothing; a run directory of another configuration is refused naming the keys, or with
+// --rerun-changed moved aside and run again; an --out in use is refused; an --out named like
+// an option works.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <thread>
 
 #include "granmix/run.hpp"
 
@@ -29,10 +33,15 @@ fs::path write_config(const fs::path& dir, const std::string& name, const std::s
   return p;
 }
 
-int sweep(const fs::path& cfg, const fs::path& out, const std::string& extra = "") {
-  const std::string cmd = std::string(GRANMIX_EXE) + " sweep " + cfg.string() + " --out " + out.string() + " --quiet " +
-                          extra + " > " + (out.parent_path() / "sweep.log").string() + " 2>&1";
+int sweep(const fs::path& cfg, const fs::path& out, const std::string& extra = "", const std::string& env = "") {
+  const std::string cmd = env + " " + GRANMIX_EXE + " sweep " + cfg.string() + " --out=" + out.string() +
+                          " --quiet " + extra + " > " + (out.parent_path() / "sweep.log").string() + " 2>&1";
   return std::system(cmd.c_str());
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
 std::size_t rows_in(const fs::path& csv) { return fs::exists(csv) ? read_rows_csv(csv.string()).size() : 0; }
@@ -58,23 +67,12 @@ TEST(Sweep, GridRunsOnceResumesAfterAKillAndCombinesOnly) {
   EXPECT_EQ(fs::last_write_time(done6), t6);
   EXPECT_EQ(rows_in(out / "states.csv"), 2u);
 
-  // kill the sweep (SIGKILL, no chance to clean up) while it recomputes a deleted run
+  // the recomputed run dies (SIGKILL, no chance to clean up) right after its unloading
   fs::remove_all(out / "runs" / "nb12_seed1");
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::execl(GRANMIX_EXE, GRANMIX_EXE, "sweep", cfg.c_str(), "--out", out.c_str(), "--quiet", (char*)nullptr);
-    ::_exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the child run dies with its parent
-  // a result file is either absent or complete, never half written
-  if (fs::exists(done12)) {
-    EXPECT_EQ(rows_in(done12), 1u);
-  }
+  EXPECT_NE(sweep(cfg, out, "", "GRANMIX_TEST_KILL_AFTER=unloaded.json"), 0) << "the sweep reports the failed run";
+  EXPECT_TRUE(fs::exists(out / "runs" / "nb12_seed1" / "checkpoint" / "unloaded.json"));
+  EXPECT_FALSE(fs::exists(done12)) << "no result of a run that did not finish";
+  EXPECT_FALSE(fs::exists(out / "runs" / "nb12_seed1" / "state_nu0.8000.json"));
   EXPECT_EQ(fs::last_write_time(done6), t6) << "finished work is kept";
   ASSERT_EQ(sweep(cfg, out), 0);
   EXPECT_EQ(rows_in(done12), 1u);
@@ -87,5 +85,89 @@ TEST(Sweep, GridRunsOnceResumesAfterAKillAndCombinesOnly) {
   EXPECT_FALSE(fs::exists(out / "runs" / "nb24_seed1")) << "no run started";
   EXPECT_EQ(rows_in(out / "states.csv"), 2u);
   EXPECT_EQ(fs::last_write_time(done6), t6);
+  fs::remove_all(base);
+}
+
+TEST(Sweep, ARunOfAnotherConfigurationIsRefusedNamingTheKeysOrRerunAside) {
+  const fs::path base = fs::temp_directory_path() / "granmix_test_sweep_changed";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path out = base / "out";
+  const fs::path cfg = write_config(base, "grid.toml", "[6]");
+  ASSERT_EQ(sweep(cfg, out), 0) << slurp(base / "sweep.log");
+  const fs::path run6 = out / "runs" / "nb6_seed1";
+  const std::string table = slurp(out / "states.csv");
+
+  // the same grid with another stiffness and other states: not the finished run
+  const fs::path changed = base / "changed.toml";
+  {
+    std::string text = kGrid;
+    text.replace(text.find("nu_states = [0.80]"), 18, "nu_states = [0.78]");
+    std::ofstream(changed) << text << "n_b = [6]\n[material]\nstiffness = 1e9\n";
+  }
+  EXPECT_NE(sweep(changed, out), 0);
+  std::string log = slurp(base / "sweep.log");
+  EXPECT_NE(log.find(run6.string()), std::string::npos) << log;
+  EXPECT_NE(log.find("material.stiffness: 500000000 -> 1000000000"), std::string::npos) << log;
+  EXPECT_NE(log.find("protocol.nu_states: [0.80000000000000004] -> [0.78000000000000003]"), std::string::npos) << log;
+  EXPECT_NE(log.find("--rerun-changed"), std::string::npos) << log;
+  EXPECT_EQ(slurp(out / "states.csv"), table) << "the old table is not given as the new one";
+  EXPECT_NE(sweep(changed, out, "--combine-only"), 0);
+  EXPECT_NE(slurp(base / "sweep.log").find("material.stiffness"), std::string::npos);
+  EXPECT_EQ(slurp(out / "states.csv"), table);
+
+  // --rerun-changed: the old run is kept under another name, the slot computed again
+  ASSERT_EQ(sweep(changed, out, "--rerun-changed"), 0) << slurp(base / "sweep.log");
+  int stale = 0;
+  for (const auto& e : fs::directory_iterator(out / "runs"))
+    if (e.path().filename().string().rfind("nb6_seed1.stale-", 0) == 0) {
+      ++stale;
+      EXPECT_TRUE(fs::exists(e.path() / "state_nu0.8000.json")) << "moved, not deleted";
+    }
+  EXPECT_EQ(stale, 1);
+  const auto rows = read_rows_csv((out / "states.csv").string());
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_NEAR(rows[0]["nu"].get<double>(), 0.78, 1e-9);
+  EXPECT_EQ(sweep(changed, out), 0) << "now finished: " << slurp(base / "sweep.log");
+
+  // a foreign run directory (another n_b) at a grid slot is not tabled by --combine-only
+  const fs::path two = base / "two.toml";
+  {
+    std::string text = kGrid;
+    text.replace(text.find("nu_states = [0.80]"), 18, "nu_states = [0.78]");
+    std::ofstream(two) << text << "n_b = [6, 12]\n[material]\nstiffness = 1e9\n";
+  }
+  fs::copy(run6, out / "runs" / "nb12_seed1", fs::copy_options::recursive);
+  EXPECT_NE(sweep(two, out, "--combine-only"), 0);
+  log = slurp(base / "sweep.log");
+  EXPECT_NE(log.find((out / "runs" / "nb12_seed1").string() + ": mixture.n_b: 6 -> 12"), std::string::npos) << log;
+  EXPECT_EQ(read_rows_csv((out / "states.csv").string()).size(), 1u);
+  fs::remove_all(base);
+}
+
+TEST(Sweep, AnOutputDirectoryInUseIsRefusedAndADashNameWorks) {
+  const fs::path base = fs::temp_directory_path() / "granmix_test_sweep_lock";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = write_config(base, "grid.toml", "[6]");
+  // an --out whose name starts with '-': the child runs get absolute paths and --out=
+  const std::string cmd = "cd " + base.string() + " && " + GRANMIX_EXE + " sweep grid.toml --out=-dash --quiet > " +
+                          (base / "sweep.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(base / "sweep.log");
+  EXPECT_EQ(read_rows_csv((base / "-dash" / "states.csv").string()).size(), 1u);
+  // another process holds the lock of OUT
+  const fs::path out = base / "-dash";
+  const int fd = ::open((out / ".lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string me = std::to_string(::getpid()) + "\n";
+  ASSERT_EQ(::ftruncate(fd, 0), 0);
+  ASSERT_EQ(::pwrite(fd, me.data(), me.size(), 0), ssize_t(me.size()));
+  fs::remove_all(out / "runs" / "nb6_seed1");
+  EXPECT_NE(sweep(cfg, out), 0);
+  const std::string log = slurp(base / "sweep.log");
+  EXPECT_NE(log.find("is in use by pid " + std::to_string(::getpid())), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "runs" / "nb6_seed1")) << "nothing computed";
+  ::close(fd);
   fs::remove_all(base);
 }
