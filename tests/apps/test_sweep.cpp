@@ -169,5 +169,18 @@ TEST(Sweep, AnOutputDirectoryInUseIsRefusedAndADashNameWorks) {
   EXPECT_NE(log.find("is in use by pid " + std::to_string(::getpid())), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(out / "runs" / "nb6_seed1")) << "nothing computed";
   ::close(fd);
+  // a run of the sweep takes its own directory's lock
+  fs::create_directories(out / "runs" / "nb6_seed1");
+  const int run_fd = ::open((out / "runs" / "nb6_seed1" / ".lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(run_fd, 0);
+  ASSERT_EQ(::flock(run_fd, LOCK_EX | LOCK_NB), 0);
+  ASSERT_EQ(::pwrite(run_fd, me.data(), me.size(), 0), ssize_t(me.size()));
+  EXPECT_NE(sweep(cfg, out), 0);
+  EXPECT_NE(slurp(out / "runs" / "nb6_seed1" / "log.txt").find("is in use by pid " + std::to_string(::getpid())),
+            std::string::npos)
+      << slurp(out / "runs" / "nb6_seed1" / "log.txt");
+  EXPECT_FALSE(fs::exists(out / "runs" / "nb6_seed1" / "checkpoint"));
+  ::close(run_fd);
+  ASSERT_EQ(sweep(cfg, out), 0) << slurp(base / "sweep.log");
   fs::remove_all(base);
 }

@@ -255,3 +255,24 @@ TEST(RunDirectory, MassScalingScalesTheFinesInTheStagesAndChangesTheRunLittle) {
   EXPECT_NEAR(rows[1]["C_star"].get<double>(), rows[0]["C_star"].get<double>(), 0.5);
   EXPECT_NEAR(rows[1]["nu_c"].get<double>(), rows[0]["nu_c"].get<double>(), 0.01);
 }
+
+TEST(RunDirectory, ANanNuCIsWarnedAboutAndExplainedInTheRow) {
+  // loading and unloading faster than the p-V sampling interval: no unloading sample, so
+  // nu_c cannot be read off; the states are still valid and the run goes on
+  const fs::path dir = fresh_temp_dir("granmix_test_nan_nu_c");
+  const RunConfig c = small_run_config("strain_rate_tc = 0.09\nprep_rate_tc = 0.09\nbulk_modulus_crosscheck = false\n");
+  ::testing::internal::CaptureStderr();
+  const auto rows = run_protocol(c, dir.string(), quiet());
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_TRUE(rows[0]["nu_c"].is_null() || std::isnan(rows[0]["nu_c"].get<double>()));
+  EXPECT_NE(err.find("nu_c is NaN"), std::string::npos) << err;
+  EXPECT_NE(err.find("pv_every_tc"), std::string::npos) << err;
+  ASSERT_TRUE(rows[0].contains("nu_c_note"));
+  EXPECT_NE(rows[0]["nu_c_note"].get<std::string>().find("no sample of the unloading"), std::string::npos);
+  const json info = json::parse(slurp(dir / "run.json"));
+  EXPECT_EQ(info["unloading"]["nu_c_note"], rows[0]["nu_c_note"]);
+  EXPECT_NE(slurp(dir / "states.csv").find("nu_c_note"), std::string::npos);
+  EXPECT_GT(rows[0]["K"].get<double>(), 0.0) << "the state itself is fine";
+  fs::remove_all(dir);
+}
