@@ -53,7 +53,8 @@ RunOptions quiet() {
 class FinishedRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fresh_temp_dir("granmix_test_run_checks"));
+    // per process: ctest -j runs each test of the suite in its own process at once
+    dir_ = new fs::path(fresh_temp_dir("granmix_test_run_checks_" + std::to_string(::getpid())));
     cfg_ = new RunConfig(small_run_config());
     cfg_->protocol.remove_fines_state = true;
     rows_ = new std::vector<json>(run_protocol(*cfg_, dir_->string(), quiet()));
@@ -179,7 +180,7 @@ TEST_F(FinishedRun, ADirectoryInUseIsRefusedNamingThePid) {
 }
 
 TEST_F(FinishedRun, InvalidStateFilesAreComputedAgainAndKeptAside) {
-  const fs::path copy = fresh_temp_dir("granmix_test_run_checks_invalid");
+  const fs::path copy = fresh_temp_dir("granmix_test_run_checks_invalid_" + std::to_string(::getpid()));
   fs::copy(*dir_, copy, fs::copy_options::recursive);
   const json original = without_timings(json::parse(slurp(*dir_ / "state_nu0.8000.json")));
   for (const std::string bad : {"{}", "[1, 2]", "{\"nu\": 0.8", ""}) {
