@@ -51,6 +51,12 @@ struct RunOptions {
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,
 /// outdir/pv.csv, outdir/run.json and one snapshot per relaxed state. Returns the rows.
+/// Holds outdir/.lock (DirLock) while it works. A directory with results of another
+/// configuration is refused, naming the differing keys; a finished run of this one (every
+/// state row valid, states.csv and run.json present) is returned without writing anything.
+/// A checkpoint JSON that is not valid (unparsable, keys missing or of the wrong type, a state
+/// row of another nu or mixture) is moved aside to FILE.invalid-<time> with a warning and
+/// computed again. A start that fails before any work leaves no file behind.
 std::vector<nlohmann::json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt = {});
 
 /// Runs every (n_b, seed) of cfg.sweep as a child process `exe run ...` (cfg.sweep.jobs at a

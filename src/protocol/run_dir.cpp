@@ -135,9 +135,11 @@ DirLock::DirLock(const std::string& dir) : path_((fs::path(dir) / ".lock").strin
     throw std::runtime_error(dir + " is in use by pid " + pid.substr(0, pid.find('\n')) +
                              " (another granmix run or sweep writes there; wait for it or use another --out)");
   }
+  // the pid is only for the message of a second process: the lock holds without it
   const std::string me = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) != ssize_t(me.size())) {
-    // the lock holds without the pid; only the message of a second process would lack it
+  if (::ftruncate(fd_, 0) == 0) {
+    const ssize_t written = ::pwrite(fd_, me.data(), me.size(), 0);
+    (void)written;
   }
 }
 
