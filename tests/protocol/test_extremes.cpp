@@ -1,8 +1,11 @@
 // Extremes of issue 4: a mixture at r_B/r_A = 0.05 compressed to nu = 0.90, and the time step
-// near the stability limit of velocity Verlet (stable at t_c/10, InstabilityError at 1.5 t_c).
+// near the stability limit of velocity Verlet (stable at t_c/10, InstabilityError at 1.5 t_c;
+// the measured limit against 2 / w_max of the packing).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
+#include <random>
 
 #include "granmix/detector.hpp"
 #include "granmix/fire.hpp"
@@ -122,33 +125,95 @@ TEST(Extremes, TimeStepBeyondTheLimitThrowsNamingDtWithALastGoodSnapshot) {
   }
 }
 
+namespace {
+/// Largest angular frequency of the linearised packing: the largest eigenvalue of
+/// M^-1/2 H M^-1/2, H the Hessian of the Hookean contact energy (k n n^T along each contact
+/// and the geometric term -(k delta / l)(1 - n n^T) across it), by power iteration.
+double omega_max(const System& sys) {
+  const auto& P = sys.particles;
+  const std::size_t n = P.size();
+  auto det = make_detector("brute");
+  const auto contacts = find_contacts(*det, sys.box, P.position, P.radius);
+  struct Block { std::size_t i, j; double kk[3][3]; };
+  std::vector<Block> blocks;
+  const double k = sys.material.stiffness;
+  for (const auto& c : contacts) {
+    const Vec3 d = sys.box.minimum_image(P.position[c.i] - P.position[c.j]);
+    const double l = norm(d);
+    const Vec3 u = d / l;
+    const double g = k * c.overlap / l;
+    Block b{c.i, c.j, {}};
+    for (int a = 0; a < 3; ++a)
+      for (int e = 0; e < 3; ++e) b.kk[a][e] = (k + g) * u[a] * u[e] - (a == e ? g : 0.0);
+    blocks.push_back(b);
+  }
+  std::vector<Vec3> x(n), y(n);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g01;
+  for (auto& v : x) v = {g01(rng), g01(rng), g01(rng)};
+  double lambda = 0;
+  for (int it = 0; it < 20000; ++it) {
+    double nx = 0;
+    for (const auto& v : x) nx += norm2(v);
+    nx = std::sqrt(nx);
+    for (auto& v : x) v = v / nx;
+    std::fill(y.begin(), y.end(), Vec3{0, 0, 0});
+    for (const auto& b : blocks) {
+      const double si = std::sqrt(P.inv_mass[b.i]), sj = std::sqrt(P.inv_mass[b.j]);
+      const Vec3 r = si * x[b.i] - sj * x[b.j];  // relative displacement in mass-weighted units
+      Vec3 f{0, 0, 0};
+      for (int a = 0; a < 3; ++a) f[a] = b.kk[a][0] * r.x + b.kk[a][1] * r.y + b.kk[a][2] * r.z;
+      y[b.i] += si * f;
+      y[b.j] -= sj * f;
+    }
+    double ly = 0;
+    for (std::size_t i = 0; i < n; ++i) ly += dot(x[i], y[i]);
+    if (it > 100 && std::abs(ly - lambda) < 1e-13 * ly) { lambda = ly; break; }
+    lambda = ly;
+    x.swap(y);
+  }
+  return std::sqrt(lambda);
+}
+}  // namespace
+
 TEST(Extremes, StabilityLimitOfTheDriver) {
-  // dt / min t_c scanned on a FIRE-relaxed packing at nu = 0.80 with the paper's damping,
-  // 3000 steps each: round-off grows exponentially once dt exceeds the limit of the fastest
-  // mode (docs/accuracy.md). A harmonic pair is stable up to dt = 2/omega = (2/pi) t_c = 0.64 t_c.
+  // Velocity Verlet integrates a harmonic mode of angular frequency w stably iff w dt < 2. The
+  // limit of a packing is therefore dt* = 2 / w_max, w_max the fastest mode of the linearised
+  // contact network; it lies below (2/pi) t_c = 0.64 t_c, the limit of a lone pair, because a
+  // particle with several contacts vibrates faster than one contact alone. The scan runs a
+  // FIRE-relaxed packing at nu = 0.80 with the paper's damping (which moves the limit by far
+  // less than 5%) for 3000 steps at each dt: beyond dt* round-off grows by |lambda| ~ 1.9 per
+  // step at 1.05 dt* and the Driver must throw; below it the run must stay bounded.
   System relaxed = dense_packing(0.80);
   fire_relax(relaxed);
-  std::printf("relaxed: max overlap / r_min = %.3f\n", relaxed.stats().max_overlap_ratio);
+  const double wmax = omega_max(relaxed);
+  const double tc = relaxed.min_contact_duration();
+  const double limit = 2.0 / (wmax * tc);  // dt* / t_c
+  std::printf("relaxed: max overlap / r_min = %.3f; w_max = %.4e 1/s; dt* = 2/w_max = %.4f t_c\n",
+              relaxed.stats().max_overlap_ratio, wmax, limit);
+  ASSERT_GT(limit, 0.2) << "the packing's fastest mode leaves no room above the protocol's bound dt <= 0.2 t_c";
+  ASSERT_LT(limit, 2.0 / std::numbers::pi) << "w_max below the frequency of one contact: the Hessian is wrong";
   const Snapshot start = relaxed.snapshot();
-  double largest_stable = 0.0;
-  for (double f : {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, 1.5}) {
+  auto unstable_at = [&](double f) {
     System sys(start);
     const double dt = f * sys.min_contact_duration();
     Driver d(sys, dt, 10 * dt);
-    bool stable = true;
     try {
       d.run(3000 * dt, "scan");
     } catch (const InstabilityError& e) {
-      stable = false;
       EXPECT_LT(e.suggested_dt, dt);
-      if (f <= 0.2) std::printf("  %s\n", e.what());
+      return true;
     }
-    std::printf("dt = %.2f t_c: %s\n", f, stable ? "stable" : "InstabilityError");
-    if (stable && std::abs(largest_stable - (f - 0.1)) < 1e-9) largest_stable = f;  // contiguous from below
-    if (stable && f <= 0.2) continue;
-    if (f <= 0.2) ADD_FAILURE() << "unstable at dt = " << f << " t_c";
+    return false;
+  };
+  for (double f : {0.1, 0.2, 0.3, 0.5 * limit, 0.8 * limit, 0.95 * limit}) {
+    const bool bad = unstable_at(f);
+    std::printf("dt = %.4f t_c (%.2f dt*): %s\n", f, f / limit, bad ? "InstabilityError" : "stable");
+    EXPECT_FALSE(bad) << "unstable at dt = " << f << " t_c, below the analytic limit " << limit << " t_c";
   }
-  EXPECT_GE(largest_stable, 0.2);
-  EXPECT_LT(largest_stable, 1.5);
-  std::printf("largest stable dt (scan, contiguous) = %.1f t_c\n", largest_stable);
+  for (double f : {1.05 * limit, 1.2 * limit, 2.0 / std::numbers::pi, 1.0, 1.5}) {
+    const bool bad = unstable_at(f);
+    std::printf("dt = %.4f t_c (%.2f dt*): %s\n", f, f / limit, bad ? "InstabilityError" : "stable");
+    EXPECT_TRUE(bad) << "no InstabilityError at dt = " << f << " t_c, above the analytic limit " << limit << " t_c";
+  }
 }
