@@ -7,14 +7,20 @@ function(granmix_test part)
   if(NOT srcs)
     return()
   endif()
-  add_executable(test_${part} ${srcs})
+  # skip_guard.cpp: a skip is a failure unless it is GRANMIX_OPTIONAL_SKIP("reason")
+  add_executable(test_${part} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/skip_guard.cpp)
   target_include_directories(test_${part} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${part} PRIVATE granmix_core GTest::gtest_main ${ARGN})
-  target_compile_definitions(test_${part} PRIVATE GRANMIX_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
-                             GRANMIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  # tests read only the source tree (tests/data/) and the build tree, never ../shared
+  target_compile_definitions(test_${part} PRIVATE GRANMIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                              GRANMIX_EXE="$<TARGET_FILE:granmix>")
+  add_dependencies(test_${part} granmix)  # the CLI tests run it: never absent, so never skipped
   gtest_discover_tests(test_${part} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+# No test source may skip without a stated reason (see tests/support/optional_skip.hpp).
+add_test(NAME tests_skip_only_optional
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_skips.cmake)
 
 granmix_test(core)
 granmix_test(contact)

@@ -306,7 +306,7 @@ TEST(System, SortSpatiallyWithPositionsJustOutsideTheBox) {
     vv.step(sys, dt);
     for (const auto& x : sys.particles.position) outside |= x.x < 0 || x.y < 0 || x.z < 0;
   }
-  if (!outside) GTEST_SKIP() << "storage stayed wrapped: nothing to check";
+  ASSERT_TRUE(outside) << "storage stayed wrapped: the test would check nothing";
   sys.compute_forces();
   const Snapshot before = sys.snapshot();
   std::vector<Vec3> f_before(s.size());

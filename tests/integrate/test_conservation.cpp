@@ -1,5 +1,5 @@
 // Conservation laws of the time stepper on a dense packing (the LAMMPS peer's W1 state: 1050
-// spheres at nu = 0.82, about 10 contacts per particle).
+// spheres at nu = 0.82, about 10 contacts per particle; tests/data/packed_w1.data.gz).
 //
 // Energy (gamma = gamma_b = 0). Velocity Verlet is symplectic: it conserves a shadow energy
 // H~ = H + O(dt^2) exactly (up to round-off), so the true energy H = E_kin + U shows a bounded
@@ -31,6 +31,7 @@
 #include "granmix/integrator.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
+#include "support/data.hpp"
 #include "support/packing.hpp"
 
 using namespace granmix;
@@ -46,22 +47,18 @@ constexpr int kEnergySteps = 5000;  // debug / sanitizer builds: same checks, sh
 constexpr int kShort = 5;
 #endif
 
-/// The W1 state (LAMMPS data, gzipped in the shared peer folder), read once per process.
-const Snapshot* w1() {
-  static std::unique_ptr<Snapshot> s;
-  static bool tried = false;
-  if (!tried) {
-    tried = true;
-    const std::string gz = std::string(GRANMIX_SHARED_DIR) + "/peers/lammps/packed_w1.data.gz";
-    if (!std::filesystem::exists(gz)) return nullptr;
+/// The W1 state (LAMMPS write_data output, shipped gzipped in tests/data/), read once per process.
+const Snapshot& w1() {
+  static const Snapshot s = [] {
     const auto dir = std::filesystem::temp_directory_path() / ("granmix_test_w1_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     const std::string data = (dir / "packed_w1.data").string();
-    if (std::system(("gzip -dc '" + gz + "' > '" + data + "'").c_str()) != 0) return nullptr;
-    s = std::make_unique<Snapshot>(read_lammps_data(data));
+    gunzip_data("packed_w1.data", data);
+    Snapshot r = read_lammps_data(data);
     std::filesystem::remove_all(dir);
-  }
-  return s.get();
+    return r;
+  }();
+  return s;
 }
 
 Vec3 momentum(const System& sys) {
@@ -100,10 +97,8 @@ double omega_max2_bound(System& sys) {
 }
 
 TEST(Conservation, EnergyOfADensePackingWithoutDissipation) {
-  const Snapshot* base = w1();
-  if (!base) GTEST_SKIP() << "packed_w1.data.gz not found under " << GRANMIX_SHARED_DIR;
-  ASSERT_EQ(base->size(), 1050u);
-  Snapshot s = *base;
+  Snapshot s = w1();
+  ASSERT_EQ(s.size(), 1050u);
   s.material = paper_material(0.0, 0.0);
   System sys0(s);
   sys0.compute_forces();
@@ -153,9 +148,8 @@ TEST(Conservation, EnergyOfADensePackingWithoutDissipation) {
 
 TEST(Conservation, EnergyErrorScalesAsDtSquared) {
   // the same start, two time steps: the oscillation amplitude scales as dt^2
-  const Snapshot* base = w1();
-  if (!base) GTEST_SKIP();
-  Snapshot s = *base;
+  Snapshot s = w1();
+  ASSERT_EQ(s.size(), 1050u);
   s.material = paper_material(0.0, 0.0);
   System probe(s);
   probe.compute_forces();
@@ -181,9 +175,8 @@ TEST(Conservation, EnergyErrorScalesAsDtSquared) {
 }
 
 void expect_momentum_conserved(double gamma, int steps, Vec3 drift) {
-  const Snapshot* base = w1();
-  if (!base) GTEST_SKIP();
-  Snapshot s = *base;
+  Snapshot s = w1();
+  ASSERT_EQ(s.size(), 1050u);
   s.material = paper_material(gamma, 0.0);
   System probe(s);
   probe.compute_forces();
@@ -213,9 +206,8 @@ TEST(Conservation, MomentumWithDashpotAndNoBackgroundDamping) {
 
 TEST(Conservation, BackgroundDampingDecaysMomentumExponentially) {
   // monodisperse W1: dP/dt = -(gamma_b / m) P  ->  P(t) = P0 exp(-gamma_b t / m)
-  const Snapshot* base = w1();
-  if (!base) GTEST_SKIP();
-  Snapshot s = *base;
+  Snapshot s = w1();
+  ASSERT_EQ(s.size(), 1050u);
   s.material = paper_material(1.0, 0.1);
   add_velocities(s, 1.0, 45, {5.0, 0, 0});
   System sys(s);

@@ -1,5 +1,6 @@
-// LAMMPS data files (atom_style sphere): the peer's packed states W1 and W2, round trip, and
-// refusal of files granmix cannot represent.
+// LAMMPS data files (atom_style sphere): files written by LAMMPS' own write_data (tests/data/:
+// the peer's packed state W1, and a small bidisperse packing at the W2 size ratio), the header
+// forms the reader accepts, round trips, and refusal of files granmix cannot represent.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <set>
 
 #include "granmix/snapshot.hpp"
+#include "support/data.hpp"
 
 using namespace granmix;
 
@@ -29,14 +31,14 @@ struct TempDir {
   std::string file(const std::string& n) const { return (path / n).string(); }
 };
 
-/// gunzips a shared peer file into `dir`; "" if the shared folder is absent.
-std::string peer_data(const TempDir& d, const std::string& name) {
-  const std::string gz = std::string(GRANMIX_SHARED_DIR) + "/peers/lammps/" + name + ".gz";
-  if (!std::filesystem::exists(gz)) return "";
+/// gunzips a shipped LAMMPS data file (tests/data/NAME.gz) into `dir`.
+std::string shipped(const TempDir& d, const std::string& name) {
   const std::string out = d.file(name);
-  if (std::system(("gzip -dc '" + gz + "' > '" + out + "'").c_str()) != 0) return "";
+  granmix::testing::gunzip_data(name, out);
   return out;
 }
+
+int run(const std::string& args) { return std::system((std::string(GRANMIX_EXE) + " " + args + " > /dev/null").c_str()); }
 
 std::string error_of(const std::string& path) {
   try {
@@ -53,8 +55,7 @@ const double kEdge = 2.625705e-2;  // README: box edge of both packed states at 
 
 TEST(LammpsData, PackedW1) {
   TempDir d;
-  const std::string p = peer_data(d, "packed_w1.data");
-  if (p.empty()) GTEST_SKIP() << "shared peer data not found";
+  const std::string p = shipped(d, "packed_w1.data");
   const Snapshot s = read_lammps_data(p);
   ASSERT_EQ(s.size(), 1050u);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.box.lengths()[k], kEdge, 1e-8);
@@ -72,13 +73,16 @@ TEST(LammpsData, PackedW1) {
   EXPECT_DOUBLE_EQ(s.position[0].z, 0.02563568733383065);
 }
 
-TEST(LammpsData, PackedW2) {
+TEST(LammpsData, PackedBidisperseFromLammpsWriteData) {
+  // 40 A + 900 B (r_B/r_A = (0.05 * 40 / 900)^(1/3) = 0.1305, the size ratio of the paper's W2)
+  // compressed to nu = 0.82 by Debian's LAMMPS (tests/data/README.md): type 2 -> species B,
+  // diameters -> radii, image flags ignored, Velocities read.
   TempDir d;
-  const std::string p = peer_data(d, "packed_w2.data");
-  if (p.empty()) GTEST_SKIP() << "shared peer data not found";
+  const std::string p = shipped(d, "packed_small_bidisperse.data");
   const Snapshot s = read_lammps_data(p);
-  ASSERT_EQ(s.size(), 23500u);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.box.lengths()[k], kEdge, 1e-8);
+  ASSERT_EQ(s.size(), 940u);
+  const double edge = 0.00897978505936314;  // "0 0.00897978505936314 xlo xhi" in the file
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(s.box.lengths()[k], edge);
   std::size_t na = 0, nb = 0;
   std::set<double> rb;
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -90,19 +94,73 @@ TEST(LammpsData, PackedW2) {
       rb.insert(s.radius[i]);
     }
   }
-  EXPECT_EQ(na, 1000u);
-  EXPECT_EQ(nb, 22500u);
+  EXPECT_EQ(na, 40u);
+  EXPECT_EQ(nb, 900u);
   ASSERT_EQ(rb.size(), 1u);
-  EXPECT_NEAR(*rb.begin(), 1.957434e-4, 1e-10);
+  EXPECT_EQ(*rb.begin(), 0.5 * 0.00039148676412);  // the file's diameter
   EXPECT_NEAR(*rb.begin() / 1.5e-3, 0.1305, 1e-4);
   double vs = 0;
   for (double r : s.radius) vs += 4.0 / 3.0 * M_PI * r * r * r;
-  EXPECT_NEAR(vs / s.box.volume(), 0.82, 1e-4);
+  EXPECT_NEAR(vs / s.box.volume(), 0.82, 1e-6);
   for (const auto& x : s.position)
     for (int k = 0; k < 3; ++k) {
       EXPECT_GE(x[k], 0);
-      EXPECT_LT(x[k], kEdge + 1e-8);
+      EXPECT_LT(x[k], edge);
     }
+  EXPECT_EQ(s.material.density, 2000);
+  ASSERT_EQ(s.velocity.size(), 940u);
+  // atom 1 (ordered by id): "1 1 0.003 2000 0.003138942921837406 0.0049427081895763465 ..."
+  EXPECT_EQ(s.species[0], 0);
+  EXPECT_DOUBLE_EQ(s.position[0].x, 0.003138942921837406);
+  EXPECT_DOUBLE_EQ(s.position[0].y, 0.0049427081895763465);
+  // atom 41 is the first B: "41 2 0.00039148676412 2000 0.005655018798446915 ..."
+  EXPECT_EQ(s.species[40], 1);
+  EXPECT_DOUBLE_EQ(s.position[40].x, 0.005655018798446915);
+}
+
+TEST(LammpsData, HeaderFormsTheReaderAccepts) {
+  // tests/data/lammps_header_forms.data: comments, indented counts, an offset box in mixed
+  // number formats, a Masses section, Atoms without the style comment, with and without image
+  // flags, ids out of order, a Velocities section with a comment.
+  const Snapshot s = read_lammps_data(granmix::testing::data_file("lammps_header_forms.data"));
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_NEAR(s.box.lengths().x, 0.02, 1e-15);
+  EXPECT_NEAR(s.box.lengths().y, 0.02, 1e-15);
+  EXPECT_NEAR(s.box.lengths().z, 0.02, 1e-15);
+  const int species[4] = {0, 0, 1, 1};
+  const double radius[4] = {1.5e-3, 1.5e-3, 5e-4, 5e-4};
+  // relative to (xlo, ylo, zlo) = (-0.005, 0.01, 0), wrapped into the box
+  const Vec3 pos[4] = {{0.010, 0.010, 0.010}, {0.001, 0.001, 0.001}, {0.001, 0.002, 0.005}, {0.0175, 0.015, 0.019}};
+  const Vec3 vel[4] = {{1, 2, 3}, {0.5, -0.5, 1e-3}, {-1.5, 0.25, 0}, {0, 0, -7}};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(s.species[i], species[i]) << i;
+    EXPECT_EQ(s.radius[i], radius[i]) << i;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(s.position[i][k], pos[i][k], 1e-15) << "atom id " << i + 1 << " axis " << k;
+      EXPECT_EQ(s.velocity[i][k], vel[i][k]) << "atom id " << i + 1 << " axis " << k;
+    }
+  }
+  EXPECT_EQ(s.material.density, 2000);
+}
+
+TEST(LammpsData, CliExportThenImportReproducesALammpsFile) {
+  // LAMMPS' file -> import-lammps -> export-lammps -> read: the same state to the last bit
+  TempDir d;
+  const std::string p = shipped(d, "packed_small_bidisperse.data");
+  const std::string h5 = d.file("s.h5"), back = d.file("back.data");
+  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + h5 + "'"), 0);
+  ASSERT_EQ(run("export-lammps '" + h5 + "' --out '" + back + "'"), 0);
+  const Snapshot a = read_lammps_data(p), b = read_lammps_data(back);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.species[i], b.species[i]);
+    ASSERT_EQ(a.radius[i], b.radius[i]);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(a.position[i][k], b.position[i][k]);
+      ASSERT_EQ(a.velocity[i][k], b.velocity[i][k]);
+    }
+  }
+  EXPECT_EQ(a.box.lengths().x, b.box.lengths().x);
 }
 
 TEST(LammpsData, RoundTripAndOffsetBox) {
@@ -168,12 +226,10 @@ TEST(LammpsData, RefusesWhatGranmixCannotRepresent) {
 }
 
 TEST(LammpsData, CliImportMatchesTheReader) {
-  if (!std::filesystem::exists(GRANMIX_EXE)) GTEST_SKIP();
   TempDir d;
-  const std::string p = peer_data(d, "packed_w1.data");
-  if (p.empty()) GTEST_SKIP();
+  const std::string p = shipped(d, "packed_w1.data");
   const std::string out = d.file("w1.h5");
-  ASSERT_EQ(std::system((std::string(GRANMIX_EXE) + " import-lammps '" + p + "' --out '" + out + "' > /dev/null").c_str()), 0);
+  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + out + "'"), 0);
   const Snapshot a = read_lammps_data(p), b = read_snapshot(out);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); i += 37) {

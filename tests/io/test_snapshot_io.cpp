@@ -375,7 +375,7 @@ TEST(SnapshotIO, NotAnHdf5File) {
 /// The CLI refuses a malformed snapshot with one line on stderr naming the field, exits non-zero
 /// and writes no output file.
 TEST(SnapshotIO, CliRefusesMalformedSnapshotAndWritesNothing) {
-  if (!std::filesystem::exists(GRANMIX_EXE)) GTEST_SKIP() << "granmix not built at " << GRANMIX_EXE;
+  ASSERT_TRUE(std::filesystem::exists(GRANMIX_EXE)) << "granmix not built at " << GRANMIX_EXE;
   TempDir d;
   RawFile f;
   f.radius[1] = -1e-3;

@@ -59,7 +59,7 @@ Snapshot sc(int n, double R) {
 class PoresCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(GRANMIX_EXE)) GTEST_SKIP() << "granmix not built";
+    ASSERT_TRUE(fs::exists(GRANMIX_EXE)) << "granmix not built at " << GRANMIX_EXE;
   }
   void TearDown() override { fs::remove_all(tmp("x").parent_path()); }
 };

@@ -49,10 +49,12 @@ inline std::string cache_dir() {
 }
 
 /// A LAMMPS peer state ("packed_w1" or "packed_w2"), converted once to a snapshot in the cache.
+/// W1 ships with the tests (tests/data/); W2 (23500 atoms) only in the peer folder.
 inline Snapshot peer_state(const std::string& name) {
   const std::string h5 = cache_dir() + "/" + name + ".h5";
   if (std::filesystem::exists(h5)) return read_snapshot(h5);
-  const std::string gz = shared_dir() + "/peers/lammps/" + name + ".data.gz";
+  std::string gz = (std::filesystem::path(__FILE__).parent_path().parent_path() / "data" / (name + ".data.gz")).string();
+  if (!std::filesystem::exists(gz)) gz = shared_dir() + "/peers/lammps/" + name + ".data.gz";
   if (!std::filesystem::exists(gz)) throw std::runtime_error("peer state not found: " + gz);
   const std::string data = cache_dir() + "/" + name + ".data";
   if (std::system(("gzip -dc '" + gz + "' > '" + data + ".tmp' && mv '" + data + ".tmp' '" + data + "'").c_str()) != 0)

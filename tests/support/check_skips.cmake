@@ -1,0 +1,18 @@
+# ctest check: no test source skips with a bare GTEST_SKIP (only through GRANMIX_OPTIONAL_SKIP,
+# which states why the test is optional). Run: cmake -DROOT=<repo>/tests -P check_skips.cmake
+file(GLOB_RECURSE srcs ${ROOT}/*.cpp ${ROOT}/*.hpp ${ROOT}/*.h ${ROOT}/*.cc)
+set(bad "")
+foreach(f ${srcs})
+  if(f MATCHES "/support/optional_skip\\.hpp$" OR f MATCHES "/support/skip_guard\\.cpp$")
+    continue()
+  endif()
+  file(STRINGS ${f} hits REGEX "GTEST_SKIP")
+  foreach(h ${hits})
+    list(APPEND bad "${f}: ${h}")
+  endforeach()
+endforeach()
+if(bad)
+  list(JOIN bad "\n" text)
+  message(FATAL_ERROR "bare GTEST_SKIP (use GRANMIX_OPTIONAL_SKIP(\"reason\") from tests/support/optional_skip.hpp):\n${text}")
+endif()
+message(STATUS "no bare GTEST_SKIP under ${ROOT}")
