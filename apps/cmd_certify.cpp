@@ -10,6 +10,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "degenerate.hpp"
 #include "granmix/equilibrium.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
@@ -50,6 +51,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
                "leave the forces of the rattlers' contacts out of the non-rattlers' balance (the earlier certificate)");
   return [=] {
     Snapshot s = read_snapshot(*snap);
+    require_distinct_centres(s, *snap, "the equilibrium certificate and the bulk modulus");
     nlohmann::json out;
     if (*fire_tol > 0) {
       System sys(s);
@@ -103,7 +105,11 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
       // the modulus of the polished state when there is one (the certificate passed or was forced)
       Snapshot m = s;
       if (c.converged && !c.positions.empty()) m.position = c.positions;
-      const BulkModulus K = linear_bulk_modulus(m, lo);
+      BulkModulus K = linear_bulk_modulus(m, lo);
+      if (K.ok && !std::isfinite(K.K)) {  // never "ok" without a number
+        K.ok = false;
+        K.message = "K is not a finite number";
+      }
       out.update({{"K", num(K.K)},
                   {"K_AA", num(K.K_part[0])},
                   {"K_AB", num(K.K_part[1])},
@@ -119,6 +125,8 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
       if (!K.ok) out["modulus_message"] = K.message;
     }
     std::cout << out.dump() << std::endl;
+    if (!*no_modulus && !out["modulus_ok"].get<bool>())
+      throw std::runtime_error(*snap + ": no bulk modulus: " + out.value("modulus_message", std::string("solve failed")));
     if (*strict && !c.passes) throw std::runtime_error("state does not pass the equilibrium certificate: " + c.reason);
   };
 }, 40);

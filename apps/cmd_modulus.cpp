@@ -9,6 +9,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "degenerate.hpp"
 #include "granmix/config.hpp"
 #include "granmix/run.hpp"
 #include "granmix/snapshot.hpp"
@@ -30,15 +31,31 @@ Register reg("modulus", "Bulk modulus of a relaxed snapshot: linear response, th
     cfg.protocol.bulk_modulus = o->method == "both" ? "linear" : o->method;
     cfg.protocol.bulk_modulus_crosscheck = o->method == "both";
     const Snapshot s = read_snapshot(o->snap);
+    require_distinct_centres(s, o->snap, "the bulk modulus");
     nlohmann::json out = bulk_modulus_columns(cfg, s);
     if (o->method == "both" && out.contains("K_linear") && out.contains("K_perturbation"))
       out["K_rel_difference"] =
           (out["K_perturbation"].get<double>() - out["K_linear"].get<double>()) / out["K_linear"].get<double>();
     out["particles"] = s.size();
     out["snapshot"] = o->snap;
+    // a K that is not a finite number is not a result, whatever the method reported
+    std::string bad;
+    for (const std::string m : {"linear", "perturbation"}) {
+      const std::string k = "K_" + m;
+      if (!out.contains(k + "_ok")) continue;
+      const bool finite = out.contains(k) && out[k].is_number() && std::isfinite(out[k].get<double>());
+      if (out[k + "_ok"].get<bool>() && !finite) out[k + "_ok"] = false;
+      if (!out[k + "_ok"].get<bool>()) {
+        const std::string why = out.contains(k + "_error") ? out[k + "_error"].get<std::string>()
+                                : finite                   ? std::string("the relaxation after the perturbation did not converge")
+                                                           : std::string("K is not a finite number");
+        bad += (bad.empty() ? "" : "; ") + m + " K: " + why;
+      }
+    }
     for (auto& [k, v] : out.items())  // JSON numbers must be finite
       if (v.is_number_float() && !std::isfinite(v.get<double>())) v = nullptr;
     std::cout << out.dump() << std::endl;
+    if (!bad.empty()) throw std::runtime_error(o->snap + ": no bulk modulus: " + bad);
   };
 }, 45);
 

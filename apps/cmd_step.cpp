@@ -1,10 +1,14 @@
 // granmix step SNAPSHOT.h5 --steps N [--detector cells|hgrid] [--out SNAP.h5]
 #include <chrono>
+#include <cmath>
+#include <sstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "degenerate.hpp"
 #include "granmix/integrator.hpp"
+#include "granmix/protocol.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
 
@@ -24,7 +28,16 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
   app.add_option("--skin", o->skin, "Verlet skin in units of the smallest radius (0: detect every step)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--dt-fraction", o->dt_fraction, "time step as a fraction of the smallest t_c")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            double x = NAN;
+            try { x = std::stod(v); } catch (const std::exception&) {}
+            // protocol.dt_fraction's range; NaN fails every comparison, so test the good case
+            return x > 0.0 && x <= 0.2 ? std::string()
+                                       : "value " + v + " not in (0, 0.2] (velocity Verlet needs dt well below the "
+                                                        "stability limit of the stiffest contact, (2/pi) t_c)";
+          },
+          "(0, 0.2]"));
   app.add_option("--out", o->out, "write the final state to this snapshot");
   return [o] {
     const Snapshot s = read_snapshot(o->snap);
@@ -32,14 +45,52 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
     so.detector = o->det;
     so.skin_factor = o->skin;
     System sys(s, so);
-    VelocityVerlet vv;
+    require_distinct_centres(s, o->snap, "the contact force");
     const double dt = sys.default_time_step(o->dt_fraction);
-    const auto t0 = std::chrono::steady_clock::now();
-    // as the protocol steps between its samples: the last half kick waits for the next step
-    for (long long k = 0; k < o->steps; ++k) vv.step_and_continue(sys, dt);
-    vv.sync(sys);
-    if (o->steps == 0) sys.compute_forces();
-    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    sys.compute_forces();
+    // Without dissipation or deformation the energy stays within the O(dt^2) oscillation of
+    // velocity Verlet about its start; damping only removes energy. Kinetic energy above 10x
+    // the initial total is a runaway integration, whatever caused it.
+    const double e0 = sys.kinetic_energy() + sys.stats().potential;
+    struct Runaway : Observer {
+      double limit;
+      explicit Runaway(double e) : limit(10.0 * e) {}
+      void sample(const System& y, const std::string&, double) override { check(y); }
+      void check(const System& y) const {
+        const double ke = y.kinetic_energy();
+        if (!(ke <= limit)) {
+          std::ostringstream os;
+          os << "unstable dynamics at step " << y.step << ": the kinetic energy " << ke
+             << " J exceeds 10x the initial energy (" << limit / 10.0 << " J); reduce --dt-fraction";
+          throw std::runtime_error(os.str());
+        }
+      }
+    } runaway(e0);
+    double sec = 0.0;
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      // the Driver's stability check (non-finite energy, overlaps beyond half a radius) every
+      // 1000 steps and at the end; between samples the last half kick waits for the next step,
+      // as in the protocol
+      Driver d(sys, dt, 1000 * dt);
+      d.add_observer(&runaway);
+      d.run(double(o->steps) * dt, "step");
+      sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      sys.request_stats();
+      sys.compute_forces();
+      const ForceStats& st = sys.stats();
+      bool finite = std::isfinite(sys.kinetic_energy()) && std::isfinite(st.potential);
+      for (const auto& x : sys.particles.position) finite = finite && std::isfinite(x.x + x.y + x.z);
+      if (!finite) throw std::runtime_error("unstable dynamics: non-finite positions or energy after the last step");
+      if (st.max_overlap_ratio > 0.5)
+        throw std::runtime_error("unstable dynamics: an overlap of " + std::to_string(st.max_overlap_ratio) +
+                                 " of the smaller radius after the last step");
+      runaway.check(sys);
+    } catch (const std::exception& e) {
+      // nothing is written: a state from a diverged integration is not a continuation
+      throw std::runtime_error(o->snap + ": " + e.what() + " (dt = " + std::to_string(o->dt_fraction) +
+                               " t_c; no --out written)");
+    }
     if (!o->out.empty()) {
       Snapshot f = sys.snapshot();
       f.stage = "step";
