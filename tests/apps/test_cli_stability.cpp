@@ -122,6 +122,7 @@ TEST(CliStability, StepStopsADivergingIntegration) {
   write_snapshot(f, s);
   const CliResult r = d.run("step '" + f + "' --steps 3000 --out '" + d.file("o.h5") + "'");
   expect_refused(r, "unstable", "step with a diverging damping term");
+  std::printf("  %s", r.err.c_str());
   EXPECT_NE(r.err.find("no --out written"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d.file("o.h5")));
   // a few steps only (fewer than the sampling interval): the check after the last step
