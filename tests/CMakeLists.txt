@@ -22,6 +22,12 @@ endfunction()
 add_test(NAME tests_skip_only_optional
          COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_skips.cmake)
 
+# The figures quoted in README.md and docs/*.md against the committed data (docs/data/).
+find_program(GRANMIX_DOC_PYTHON3 NAMES python3)
+if(GRANMIX_DOC_PYTHON3)
+  add_test(NAME doc_figures COMMAND ${GRANMIX_DOC_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/check_doc_figures.py ${CMAKE_SOURCE_DIR})
+endif()
+
 granmix_test(core)
 granmix_test(contact)
 granmix_test(integrate)

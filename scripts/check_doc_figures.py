@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Recomputes figures quoted in README.md and docs/*.md from the committed data
+(docs/data/paper/*.csv, docs/data/perf/quick_sweep.log) and checks each against the text.
+
+usage: /usr/bin/python3 scripts/check_doc_figures.py [REPO]   (exit 1 if a figure disagrees)
+
+Each check: the value recomputed here, the value as quoted (rounded as in the text), the file
+that quotes it, and the quoted phrase that must still be in that file (so an edit of the text
+without an edit here is noticed too)."""
+import csv, math, os, re, statistics as st, sys
+from collections import defaultdict
+
+root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+rows = list(csv.DictReader(open(os.path.join(root, "docs/data/paper/states.csv"))))
+timings = list(csv.DictReader(open(os.path.join(root, "docs/data/paper/timings_rerun.csv"))))
+
+def num(r, k):
+    v = r.get(k, "")
+    return float(v) if v not in ("", None) else math.nan
+
+by = defaultdict(list)  # (N_B, nu) -> rows (seeds)
+for r in rows:
+    by[(int(r["N_B_total"]), float(r["nu"]))].append(r)
+def mean_of(nb, nu, k):
+    return st.mean(num(r, k) for r in by[(nb, nu)])
+
+failures = 0
+def check(what, value, quoted, tol, path, phrase):
+    global failures
+    text = open(os.path.join(root, path)).read()
+    ok = abs(value - quoted) <= tol and phrase in text
+    why = "" if phrase in text else f"  (phrase not found in {path}: {phrase!r})"
+    print(f"{'ok  ' if ok else 'FAIL'} {what}: data {value:.6g}, quoted {quoted:g} ({path}){why}")
+    failures += 0 if ok else 1
+
+# K_pred (consistent Eq. Bpredict) against K
+rel = lambda r: (num(r, "K_pred") - num(r, "K")) / num(r, "K")
+small = [k for k in by if k[0] <= 800]
+seed_means = {k: st.mean(rel(r) for r in by[k]) for k in small}
+singles = [rel(r) for k in small for r in by[k]]
+worst = min(seed_means, key=seed_means.get)
+check("K_pred/K - 1, N_B <= 800, lowest seed mean (%)", 100 * seed_means[worst], -5.8, 0.05, "docs/validation.md", "-5.8% (N_B = 200, nu = 0.69)")
+check("  ... at N_B", worst[0], 200, 0, "docs/validation.md", "N_B = 200, nu = 0.69")
+check("K_pred/K - 1, N_B <= 800, highest seed mean (%)", 100 * max(seed_means.values()), 1.2, 0.05, "docs/validation.md", "and +1.2%")
+check("K_pred/K - 1, N_B <= 800, lowest single row (%)", 100 * min(singles), -6.7, 0.05, "docs/validation.md", "-6.7% and +6.4%")
+check("K_pred/K - 1, N_B <= 800, highest single row (%)", 100 * max(singles), 6.4, 0.05, "docs/validation.md", "-6.7% and +6.4%")
+check("K_pred/K - 1, same (notebooks.md) (%)", 100 * seed_means[worst], -5.8, 0.05, "docs/notebooks.md", "seed means -5.8% at N_B = 200, nu = 0.69, to +1.2%")
+check("K_pred, N_B = 50, nu = 0.69 (seed mean)", mean_of(50, 0.69, "K_pred"), 0.4226, 5e-5, "docs/validation.md", "0.4226 vs 0.4200 at")
+check("K, N_B = 50, nu = 0.69 (seed mean)", mean_of(50, 0.69, "K"), 0.4200, 5e-5, "docs/validation.md", "0.4226 vs 0.4200 at")
+check("K_pred, N_B = 50, nu = 0.82 (seed mean)", mean_of(50, 0.82, "K_pred"), 0.7363, 5e-5, "docs/validation.md", "0.7363 vs 0.7426 at 0.82")
+check("K, N_B = 50, nu = 0.82 (seed mean)", mean_of(50, 0.82, "K"), 0.7426, 5e-5, "docs/validation.md", "0.7363 vs 0.7426 at 0.82")
+check("K_pred/K - 1 at N_B = 2500, nu = 0.82 (%)", 100 * st.mean(rel(r) for r in by[(2500, 0.82)]), 16, 0.5, "docs/validation.md", "over-predicts by 16% at")
+allrel = [rel(r) for r in rows]
+check("K_pred/K - 1, mean over all rows (%)", 100 * st.mean(allrel), 3.7, 0.05, "docs/notebooks.md", "mean +3.7%")
+check("K_pred/K - 1, largest (%)", 100 * max(allrel), 54, 0.5, "docs/notebooks.md", "up to 54%")
+check("K_pred_literal/K, mean", st.mean(num(r, "K_pred_literal") / num(r, "K") for r in rows), 2.07, 0.005, "docs/notebooks.md", "2.07 x K")
+kbb = 100 * max(abs(num(r, "K_BB")) / num(r, "K") for r in rows)
+print(f"     max |K_BB|/K = {kbb:.3f}%")
+check("max |K_BB|/K below 0.8% (1 = yes)", 1.0 if kbb < 0.8 else 0.0, 1, 0, "docs/notebooks.md", "< 0.8% of K")
+# K enhancement by the fines at r_B/r_A = 0.27 (N_B = 2500) against the monodisperse N_B = 50
+for nu, q in ((0.82, 19.5), (0.80, 15.7)):
+    check(f"K(N_B = 2500)/K(N_B = 50) - 1 at nu = {nu} (%)", 100 * (mean_of(2500, nu, "K") / mean_of(50, nu, "K") - 1), q, 0.05,
+          "docs/notebooks.md", f"+19.5% at nu = 0.82, +15.7% at 0.80")
+
+# cost of the whole sweep (timings_rerun.csv)
+wall = [float(t["wall_s"]) for t in timings]
+check("sum of the per-run wall times (s)", sum(wall), 3616, 0.5, "docs/validation.md", "3616 s of run time")
+check("longest run (s)", max(wall), 1627, 0.5, "docs/validation.md", "longest run, N_B = 22500, took 1627 s")
+check("longest run (min)", max(wall) / 60, 27, 0.5, "README.md", "takes 27 min")
+
+# the quick sweep (docs/data/perf/quick_sweep.log)
+log = open(os.path.join(root, "docs/data/perf/quick_sweep.log")).read()
+cpu = float(re.search(r"User time \(seconds\): ([0-9.]+)", log).group(1)) + float(re.search(r"System time \(seconds\): ([0-9.]+)", log).group(1))
+check("quick sweep CPU time (s)", cpu, 147.5, 0.05, "docs/data/perf/quick_sweep.log", "147.5 s")
+
+print(f"{failures} disagreement(s)")
+sys.exit(1 if failures else 0)
