@@ -62,6 +62,13 @@ for nu, q in ((0.82, 19.5), (0.80, 15.7)):
     check(f"K(N_B = 2500)/K(N_B = 50) - 1 at nu = {nu} (%)", 100 * (mean_of(2500, nu, "K") / mean_of(50, nu, "K") - 1), q, 0.05,
           "docs/notebooks.md", f"+19.5% at nu = 0.82, +15.7% at 0.80")
 
+# seed-to-seed scatter of K (|K_1 - K_2| / K_1)
+pairs = {k: {r["seed"]: num(r, "K") for r in v} for k, v in by.items() if len(v) == 2}
+sc = lambda cond: 100 * max(abs(v["1"] - v["2"]) / v["1"] for k, v in pairs.items() if cond(k[1]))
+check("largest seed scatter of K at nu >= 0.72 (%)", sc(lambda nu: nu >= 0.72), 4.3, 0.05, "docs/validation.md", "seed scatter (up to 4.3%)")
+check("largest seed scatter of K at nu = 0.69 (%)", sc(lambda nu: nu == 0.69), 11.5, 0.05, "docs/validation.md", "seed scatter there (11.5%)")
+check("  ... at nu = 0.69, README's rounding (%)", sc(lambda nu: nu == 0.69), 11, 0.55, "README.md", "by 11% at 0.69")
+
 # cost of the whole sweep (timings_rerun.csv)
 wall = [float(t["wall_s"]) for t in timings]
 check("sum of the per-run wall times (s)", sum(wall), 3616, 0.5, "docs/validation.md", "3616 s of run time")
