@@ -47,7 +47,6 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
     System sys(s, so);
     require_distinct_centres(s, o->snap, "the contact force");
     const double dt = sys.default_time_step(o->dt_fraction);
-    sys.compute_forces();
     // Without dissipation or deformation the energy stays within the O(dt^2) oscillation of
     // velocity Verlet about its start; damping only removes energy. Kinetic energy above 10x
     // the initial total is a runaway integration, whatever caused it.
