@@ -45,12 +45,15 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
     so.detector = o->det;
     so.skin_factor = o->skin;
     System sys(s, so);
-    require_distinct_centres(s, o->snap, "the contact force");
+    const auto contacts = require_distinct_centres(s, o->snap, "the contact force");
     const double dt = sys.default_time_step(o->dt_fraction);
     // Without dissipation or deformation the energy stays within the O(dt^2) oscillation of
     // velocity Verlet about its start; damping only removes energy. Kinetic energy above 10x
     // the initial total is a runaway integration, whatever caused it.
-    const double e0 = sys.kinetic_energy() + sys.stats().potential;
+    // (the elastic energy from the snapshot's overlaps: evaluating the forces here would
+    // re-sort storage and change the trajectory's round-off against earlier versions)
+    double e0 = sys.kinetic_energy();
+    for (const auto& c : contacts) e0 += 0.5 * sys.material.stiffness * c.overlap * c.overlap;
     struct Runaway : Observer {
       double limit;
       explicit Runaway(double e) : limit(10.0 * e) {}

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "granmix/detector.hpp"
 #include "granmix/snapshot.hpp"
@@ -13,8 +14,8 @@
 namespace granmix::cli {
 
 /// Throws naming the first pair (and the count) of particles whose centres are closer than
-/// 1e-9 of the smaller radius (minimum image).
-inline void require_distinct_centres(const Snapshot& s, const std::string& file, const std::string& what) {
+/// 1e-9 of the smaller radius (minimum image). Returns the contacts (overlapping pairs).
+inline std::vector<Contact> require_distinct_centres(const Snapshot& s, const std::string& file, const std::string& what) {
   auto det = make_detector("hgrid");
   const auto contacts = find_contacts(*det, s.box, s.position, s.radius);
   std::size_t n = 0;
@@ -27,7 +28,7 @@ inline void require_distinct_centres(const Snapshot& s, const std::string& file,
       ++n;
     }
   }
-  if (!first) return;
+  if (!first) return contacts;
   std::ostringstream os;
   os << file << ": degenerate packing: particles " << first->i << " and " << first->j
      << " have coinciding centres (distance " << dfirst << " m";
