@@ -62,6 +62,23 @@ for nu, q in ((0.82, 19.5), (0.80, 15.7)):
     check(f"K(N_B = 2500)/K(N_B = 50) - 1 at nu = {nu} (%)", 100 * (mean_of(2500, nu, "K") / mean_of(50, nu, "K") - 1), q, 0.05,
           "docs/notebooks.md", f"+19.5% at nu = 0.82, +15.7% at 0.80")
 
+# docs/notebooks.md, "The paper's numbers beside ours"
+nb = "docs/notebooks.md"
+check("nu_c of N_B = 50 (seed mean)", st.mean(num(r, "nu_c") for r in rows if r["N_B_total"] == "50"), 0.6454, 5e-5, nb, "| 0.646 | 0.6454 |")
+check("max |Fv_pred_chi/Fv - 1| (%)", 100 * max(abs(num(r, "Fv_pred_chi") / num(r, "Fv") - 1) for r in rows), 4.8, 0.05, nb, "| up to 5% | 4.8% |")
+check("max |Fv_pred_1/Fv - 1| (%)", 100 * max(abs(num(r, "Fv_pred_1") / num(r, "Fv") - 1) for r in rows), 18.5, 0.05, nb, "| 18.5% |")
+check("smallest p_0 measured", min(num(r, "p0_measured") for r in rows), 0.0276, 5e-5, nb, "range 0.0276 ... 0.0481")
+check("largest p_0 measured", max(num(r, "p0_measured") for r in rows), 0.0481, 5e-5, nb, "range 0.0276 ... 0.0481")
+x = [math.log(num(r, "nu") / num(r, "nu_c")) for r in rows]
+md = [num(r, "mean_Delta") for r in rows]
+check("D fitted over all states", sum(a * b for a, b in zip(x, md) if a > 0) / sum(a * a for a in x if a > 0), 0.4335, 5e-5, nb, "| 0.425 | 0.4335 |")
+check("min g_s at nu = 0.82", min(num(r, "g_s") for r in rows if r["nu"] == "0.82"), 0.81, 0.005, nb, "min 0.81 (nu = 0.82), 0.85 (0.78)")
+check("min g_s at nu = 0.78", min(num(r, "g_s") for r in rows if r["nu"] == "0.78"), 0.85, 0.005, nb, "min 0.81 (nu = 0.82), 0.85 (0.78)")
+pr = [(num(r, "p_pred") / num(r, "p") - 1, num(r, "nu")) for r in rows]
+check("p_pred/p - 1, lowest at nu >= 0.72 (%)", 100 * min(a for a, n in pr if n >= 0.72), 3.1, 0.05, nb, "+3.1% ... +9.5% (nu >= 0.72)")
+check("p_pred/p - 1, highest at nu >= 0.72 (%)", 100 * max(a for a, n in pr if n >= 0.72), 9.5, 0.05, nb, "+3.1% ... +9.5% (nu >= 0.72)")
+check("p_pred/p - 1, highest at nu = 0.69 (%)", 100 * max(a for a, n in pr if n == 0.69), 16, 0.5, nb, "up to +16% at nu = 0.69")
+
 # seed-to-seed scatter of K (|K_1 - K_2| / K_1)
 pairs = {k: {r["seed"]: num(r, "K") for r in v} for k, v in by.items() if len(v) == 2}
 sc = lambda cond: 100 * max(abs(v["1"] - v["2"]) / v["1"] for k, v in pairs.items() if cond(k[1]))
