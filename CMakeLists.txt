@@ -43,9 +43,9 @@ endif()
 file(GLOB GRANMIX_CORE_SOURCES CONFIGURE_DEPENDS
      src/core/*.cpp src/contact/*.cpp src/integrate/*.cpp src/io/*.cpp
      src/protocol/*.cpp src/analysis/*.cpp)
-add_library(granmix_core STATIC ${GRANMIX_CORE_SOURCES})
+configure_file(src/core/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
+add_library(granmix_core STATIC ${GRANMIX_CORE_SOURCES} ${CMAKE_BINARY_DIR}/generated/version.cpp)
 target_include_directories(granmix_core PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_compile_definitions(granmix_core PUBLIC GRANMIX_VERSION="${PROJECT_VERSION}+${GRANMIX_GIT}")
 target_link_libraries(granmix_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE HDF5::HDF5 tomlplusplus::tomlplusplus)
 

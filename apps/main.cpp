@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "granmix/version.hpp"
 
 namespace granmix::cli {
 
@@ -16,7 +17,7 @@ std::vector<CommandSpec>& registry() {
 int main(int argc, char** argv) {
   using namespace granmix::cli;
   CLI::App app{"granmix: DEM of bidisperse granular mixtures (Kumar et al., Powder Technology 2016)"};
-  app.set_version_flag("--version", std::string(GRANMIX_VERSION));
+  app.set_version_flag("--version", std::string(granmix::version()));
   app.require_subcommand(1);
   auto& reg = registry();
   std::sort(reg.begin(), reg.end(), [](const CommandSpec& a, const CommandSpec& b) {

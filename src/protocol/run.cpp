@@ -33,6 +33,7 @@
 #include "granmix/protocol.hpp"
 #include "granmix/pv_curve.hpp"
 #include "granmix/xdmf.hpp"
+#include "granmix/version.hpp"
 #include "progress.hpp"
 
 namespace fs = std::filesystem;
@@ -637,7 +638,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
   write_rows_csv(states_path, rows, state_columns());
   test_hook_after_write(states_path);
   const auto [cpu_s, wall_s] = totals();
-  json info{{"version", GRANMIX_VERSION},
+  json info{{"version", version()},
             {"config", cfg_text},
             {"seed", M.seed},
             {"t_c_AA", st.tc_aa},
