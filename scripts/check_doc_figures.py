@@ -84,7 +84,8 @@ pairs = {k: {r["seed"]: num(r, "K") for r in v} for k, v in by.items() if len(v)
 sc = lambda cond: 100 * max(abs(v["1"] - v["2"]) / v["1"] for k, v in pairs.items() if cond(k[1]))
 check("largest seed scatter of K at nu >= 0.72 (%)", sc(lambda nu: nu >= 0.72), 4.3, 0.05, "docs/validation.md", "seed scatter (up to 4.3%)")
 check("largest seed scatter of K at nu = 0.69 (%)", sc(lambda nu: nu == 0.69), 11.5, 0.05, "docs/validation.md", "seed scatter there (11.5%)")
-check("  ... at nu = 0.69, README's rounding (%)", sc(lambda nu: nu == 0.69), 11, 0.55, "README.md", "by 11% at 0.69")
+check("  ... at nu = 0.69 (README) (%)", sc(lambda nu: nu == 0.69), 11.5, 0.05, "README.md", "up to 11.5% at 0.69")
+check("largest seed scatter of K at nu >= 0.72 (README) (%)", sc(lambda nu: nu >= 0.72), 4.3, 0.05, "README.md", "by up to 4.3% between seeds")
 
 # cost of the whole sweep (timings_rerun.csv)
 wall = [float(t["wall_s"]) for t in timings]
