@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 
 namespace granmix {
@@ -112,25 +113,23 @@ Snapshot read_lammps_data(const std::string& path) {
 
 void write_lammps_data(const std::string& path, const Snapshot& s) {
   s.validate();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << std::setprecision(17);
-    out << "granmix snapshot (species A -> type 1, B -> type 2)\n\n" << s.size() << " atoms\n2 atom types\n\n";
-    const Vec3 L = s.box.lengths();
-    out << "0 " << L.x << " xlo xhi\n0 " << L.y << " ylo yhi\n0 " << L.z << " zlo zhi\n\nAtoms # sphere\n\n";
+  AtomicFile file(path);  // refuses a symlink at `path`; random O_EXCL temporary
+  std::ostringstream out;
+  out << std::setprecision(17);
+  out << "granmix snapshot (species A -> type 1, B -> type 2)\n\n" << s.size() << " atoms\n2 atom types\n\n";
+  const Vec3 L = s.box.lengths();
+  out << "0 " << L.x << " xlo xhi\n0 " << L.y << " ylo yhi\n0 " << L.z << " zlo zhi\n\nAtoms # sphere\n\n";
+  for (std::size_t i = 0; i < s.size(); ++i)
+    out << i + 1 << ' ' << s.species[i] + 1 << ' ' << 2 * s.radius[i] << ' ' << s.material.density << ' '
+        << s.position[i].x << ' ' << s.position[i].y << ' ' << s.position[i].z << '\n';
+  if (!s.velocity.empty()) {
+    out << "\nVelocities\n\n";
     for (std::size_t i = 0; i < s.size(); ++i)
-      out << i + 1 << ' ' << s.species[i] + 1 << ' ' << 2 * s.radius[i] << ' ' << s.material.density << ' '
-          << s.position[i].x << ' ' << s.position[i].y << ' ' << s.position[i].z << '\n';
-    if (!s.velocity.empty()) {
-      out << "\nVelocities\n\n";
-      for (std::size_t i = 0; i < s.size(); ++i)
-        out << i + 1 << ' ' << s.velocity[i].x << ' ' << s.velocity[i].y << ' ' << s.velocity[i].z << " 0 0 0\n";
-    }
-    if (!out) throw std::runtime_error("cannot write " + tmp);
+      out << i + 1 << ' ' << s.velocity[i].x << ' ' << s.velocity[i].y << ' ' << s.velocity[i].z << " 0 0 0\n";
   }
-  std::rename(tmp.c_str(), path.c_str());
+  if (!out) throw std::runtime_error("cannot write " + path + ": formatting failed");
+  file.write(out.view());
+  file.commit();
 }
 
 }  // namespace granmix

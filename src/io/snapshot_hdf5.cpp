@@ -1,8 +1,13 @@
 // HDF5 snapshot reader and writer (contracts.md "Snapshot file (HDF5), version 1"), on the
 // HDF5 C API. The reader accepts any chunking, compression and numeric storage type (HDF5
 // converts to the native type) and ignores unknown groups and attributes.
+#include <fcntl.h>
 #include <hdf5.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
 
 #include <cmath>
 #include <cstdio>
@@ -12,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 
 namespace granmix {
@@ -26,68 +32,167 @@ struct H5Id {  // closes any HDF5 identifier
   ~H5Id() { if (id >= 0 && close) close(id); }
   operator hid_t() const { return id; }
   bool ok() const { return id >= 0; }
+  /// Closes now and reports whether the close succeeded (a failed close must not go unseen).
+  bool release() {
+    const hid_t i = id;
+    id = -1;
+    return i < 0 || !close || close(i) >= 0;
+  }
 };
 
+// libhdf5 prints its error stack to stderr by default; errors are turned into exceptions here.
 void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// The innermost description on libhdf5's error stack, e.g. "addr overflow", or "".
+std::string hdf5_reason() {
+  std::string desc;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD,
+           [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
+             if (n == 0 && e && e->desc) *static_cast<std::string*>(out) = e->desc;
+             return 0;
+           },
+           &desc);
+  H5Eclear2(H5E_DEFAULT);
+  return desc.empty() ? desc : " (HDF5: " + desc + ")";
+}
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::runtime_error("snapshot " + path + ": " + what);
 }
+[[noreturn]] void fail_h5(const std::string& path, const std::string& what) { fail(path, what + hdf5_reason()); }
+
+// What a reader may trust about the file: its real size bounds every allocation.
+struct Source {
+  const std::string& path;
+  std::size_t file_size;
+};
 
 bool has_attr(hid_t obj, const char* name) { return H5Aexists(obj, name) > 0; }
 
-std::string read_string_attr(const std::string& path, hid_t obj, const char* name, const std::string& field) {
+// One element (scalar dataspace or a simple one with exactly one point).
+bool single_element(hid_t space) {
+  const H5S_class_t c = H5Sget_simple_extent_type(space);
+  if (c == H5S_SCALAR) return true;
+  return c == H5S_SIMPLE && H5Sget_simple_extent_npoints(space) == 1;
+}
+
+// A numeric file type that HDF5's converters handle as a plain number: one of the standard
+// IEEE floats or integers (a corrupted type can declare odd precisions and offsets).
+bool plain_number_type(hid_t t) {
+  static const hid_t* const kinds[] = {&H5T_IEEE_F32LE_g, &H5T_IEEE_F32BE_g, &H5T_IEEE_F64LE_g, &H5T_IEEE_F64BE_g,
+                                       &H5T_STD_I8LE_g,   &H5T_STD_I8BE_g,   &H5T_STD_U8LE_g,   &H5T_STD_U8BE_g,
+                                       &H5T_STD_I16LE_g,  &H5T_STD_I16BE_g,  &H5T_STD_U16LE_g,  &H5T_STD_U16BE_g,
+                                       &H5T_STD_I32LE_g,  &H5T_STD_I32BE_g,  &H5T_STD_U32LE_g,  &H5T_STD_U32BE_g,
+                                       &H5T_STD_I64LE_g,  &H5T_STD_I64BE_g,  &H5T_STD_U64LE_g,  &H5T_STD_U64BE_g};
+  const H5T_class_t c = H5Tget_class(t);
+  if (c != H5T_FLOAT && c != H5T_INTEGER) return false;
+  for (const hid_t* k : kinds)
+    if (H5Tequal(t, *k) > 0) return true;
+  H5Eclear2(H5E_DEFAULT);
+  return false;
+}
+
+std::string read_string_attr(const Source& src, hid_t obj, const char* name, const std::string& field) {
   H5Id a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  if (!a.ok()) fail(path, "cannot open attribute " + field);
+  if (!a.ok()) fail_h5(src.path, "cannot open attribute " + field);
   H5Id t(H5Aget_type(a), H5Tclose);
-  if (H5Tget_class(t) != H5T_STRING) fail(path, "attribute " + field + " is not a string");
-  if (H5Tis_variable_str(t) > 0) {
+  H5Id sp(H5Aget_space(a), H5Sclose);
+  if (!t.ok() || !sp.ok()) fail_h5(src.path, "cannot read the type of attribute " + field);
+  if (H5Tget_class(t) != H5T_STRING) fail(src.path, "attribute " + field + " is not a string");
+  if (!single_element(sp)) fail(src.path, "attribute " + field + " is not a single string");
+  const htri_t vlen = H5Tis_variable_str(t);
+  if (vlen < 0) fail_h5(src.path, "cannot read the type of attribute " + field);
+  if (vlen > 0) {  // the form written before fixed-length strings (and h5py's default)
     H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mt, H5T_VARIABLE);
-    H5Tset_cset(mt, H5Tget_cset(t));
+    const H5T_cset_t cset = H5Tget_cset(t);
+    if (cset != H5T_CSET_ASCII && cset != H5T_CSET_UTF8) fail_h5(src.path, "attribute " + field + " has an unknown character set");
+    if (!mt.ok() || H5Tset_size(mt, H5T_VARIABLE) < 0 || H5Tset_cset(mt, cset) < 0)
+      fail_h5(src.path, "cannot read attribute " + field);
     char* s = nullptr;
-    if (H5Aread(a, mt, &s) < 0 || !s) fail(path, "cannot read attribute " + field);
-    std::string out(s);
+    if (H5Aread(a, mt, &s) < 0 || !s) fail_h5(src.path, "cannot read attribute " + field);
+    std::string out(s, ::strnlen(s, src.file_size));
     H5free_memory(s);
     return out;
   }
   const std::size_t n = H5Tget_size(t);
+  if (n == 0 || n > src.file_size) fail(src.path, "attribute " + field + " declares a string longer than the file");
   std::string buf(n, '\0');
   H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(mt, n);
-  if (H5Aread(a, mt, buf.data()) < 0) fail(path, "cannot read attribute " + field);
-  buf.resize(std::strlen(buf.c_str()));
+  const H5T_cset_t cset = H5Tget_cset(t);
+  if (cset != H5T_CSET_ASCII && cset != H5T_CSET_UTF8) fail_h5(src.path, "attribute " + field + " has an unknown character set");
+  if (!mt.ok() || H5Tset_size(mt, n) < 0 || H5Tset_strpad(mt, H5T_STR_NULLPAD) < 0 || H5Tset_cset(mt, cset) < 0)
+    fail_h5(src.path, "cannot read attribute " + field);
+  if (H5Aread(a, mt, buf.data()) < 0) fail_h5(src.path, "cannot read attribute " + field);
+  buf.resize(::strnlen(buf.c_str(), n));
   return buf;
 }
 
-std::vector<double> read_double_attr(const std::string& path, hid_t obj, const char* name, const std::string& field) {
+// A numeric attribute with exactly `count` entries.
+std::vector<double> read_double_attr(const Source& src, hid_t obj, const char* name, const std::string& field,
+                                     std::size_t count) {
   H5Id a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  if (!a.ok()) fail(path, "missing attribute " + field);
+  if (!a.ok()) fail_h5(src.path, "missing attribute " + field);
+  H5Id t(H5Aget_type(a), H5Tclose);
   H5Id sp(H5Aget_space(a), H5Sclose);
-  const hssize_t n = H5Sget_simple_extent_npoints(sp);
-  if (n <= 0) fail(path, "attribute " + field + " is empty");
-  std::vector<double> v(static_cast<std::size_t>(n));
-  if (H5Aread(a, H5T_NATIVE_DOUBLE, v.data()) < 0) fail(path, "attribute " + field + " is not numeric");
+  if (!t.ok() || !sp.ok()) fail_h5(src.path, "cannot read the type of attribute " + field);
+  if (!plain_number_type(t)) fail(src.path, "attribute " + field + " is not numeric");
+  const H5S_class_t c = H5Sget_simple_extent_type(sp);
+  const hssize_t n = c == H5S_SCALAR ? 1 : c == H5S_SIMPLE ? H5Sget_simple_extent_npoints(sp) : 0;
+  if (n <= 0) fail(src.path, "attribute " + field + " is empty");
+  if (static_cast<std::size_t>(n) != count)
+    fail(src.path, "attribute " + field + " has " + std::to_string(n) + " entries, expected " + std::to_string(count));
+  std::vector<double> v(count);
+  if (H5Aread(a, H5T_NATIVE_DOUBLE, v.data()) < 0) fail_h5(src.path, "attribute " + field + " is not numeric");
   return v;
 }
 
+// Reads a numeric dataset of shape (rows) or (rows, cols). `expect_rows` (when set) is the
+// particle count of a dataset read before: a different count is refused before anything is
+// allocated. The allocation is bounded by what the file can hold.
 template <class T>
-std::vector<T> read_dataset(const std::string& path, hid_t file, const char* name, hid_t memtype, int rank,
-                            hsize_t cols, std::size_t& rows) {
-  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) fail(path, std::string("missing field ") + name);
+std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid_t memtype, int rank, hsize_t cols,
+                            std::size_t& rows, const std::string* count_of = nullptr, std::size_t expect_rows = 0) {
+  const std::string& path = src.path;
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) fail_h5(path, std::string("missing field ") + name);
   H5Id d(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
-  if (!d.ok()) fail(path, std::string("cannot open field ") + name);
+  if (!d.ok()) fail_h5(path, std::string("cannot open field ") + name);
+  H5Id t(H5Dget_type(d), H5Tclose);
   H5Id sp(H5Dget_space(d), H5Sclose);
-  const int r = H5Sget_simple_extent_ndims(sp);
+  H5Id dcpl(H5Dget_create_plist(d), H5Pclose);
+  if (!t.ok() || !sp.ok() || !dcpl.ok()) fail_h5(path, std::string("cannot read the layout of field ") + name);
+  if (!plain_number_type(t)) fail(path, std::string("field ") + name + " is not a number array");
+  const std::string shape = rank == 2 ? "(N," + std::to_string(cols) + ")" : std::string("(N)");
+  if (H5Sget_simple_extent_type(sp) != H5S_SIMPLE || H5Sget_simple_extent_ndims(sp) != rank)
+    fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape + ")");
   hsize_t dims[2] = {0, 0};
-  H5Sget_simple_extent_dims(sp, dims, nullptr);
-  if (r != rank || (rank == 2 && dims[1] != cols))
-    fail(path, std::string("field ") + name + " has the wrong shape (expected " +
-                   (rank == 2 ? "(N," + std::to_string(cols) + ")" : std::string("(N)")) + ")");
+  if (H5Sget_simple_extent_dims(sp, dims, nullptr) != rank) fail_h5(path, std::string("cannot read the shape of field ") + name);
+  if (rank == 2 && dims[1] != cols)
+    fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape + ")");
+  if (count_of && dims[0] != expect_rows)
+    fail(path, std::string(name) + " has " + std::to_string(dims[0]) + (rank == 2 ? " rows, " : " entries, ") + *count_of +
+                   " " + std::to_string(expect_rows));
+  // Bound the allocation by the file's real size: uncompressed data must be stored in the
+  // file; filtered (compressed) data cannot expand more than deflate can (about 1032:1).
+  const std::size_t fsize = H5Tget_size(t);
+  const long double elems = static_cast<long double>(dims[0]) * (rank == 2 ? cols : 1);
+  const int nfilters = H5Pget_nfilters(dcpl);
+  if (nfilters < 0) fail_h5(path, std::string("cannot read the storage of field ") + name);
+  const long double limit = static_cast<long double>(src.file_size) * (nfilters > 0 ? 1100.0L : 1.0L);
+  if (elems * fsize > limit)
+    fail(path, std::string("field ") + name + " declares " + std::to_string(dims[0]) +
+                   " rows, more than the file (" + std::to_string(src.file_size) + " bytes) can hold");
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+    hsize_t chunk[2] = {0, 0};
+    if (H5Pget_chunk(dcpl, 2, chunk) != rank) fail_h5(path, std::string("cannot read the chunks of field ") + name);
+    long double celems = 1;
+    for (int k = 0; k < rank; ++k) celems *= chunk[k];
+    if (celems * fsize > std::max<long double>(limit, 1 << 20))
+      fail(path, std::string("field ") + name + " declares chunks larger than the file can hold");
+  }
   rows = dims[0];
   std::vector<T> v(rows * (rank == 2 ? cols : 1));
   if (!v.empty() && H5Dread(d, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    fail(path, std::string("cannot read field ") + name + " as a number array");
+    fail_h5(path, std::string("cannot read field ") + name + " as a number array");
   return v;
 }
 
@@ -95,6 +200,13 @@ std::vector<Vec3> to_vec3(const std::vector<double>& a) {
   std::vector<Vec3> v(a.size() / 3);
   for (std::size_t i = 0; i < v.size(); ++i) v[i] = {a[3 * i], a[3 * i + 1], a[3 * i + 2]};
   return v;
+}
+
+// A name for an in-memory file, unique in this process: libhdf5 treats two open files with
+// the same name under the core driver as one.
+std::string image_name(const std::string& path) {
+  static std::atomic<unsigned long> counter{0};
+  return "granmix-image-" + std::to_string(++counter) + ":" + path;
 }
 
 }  // namespace
@@ -131,41 +243,58 @@ void Snapshot::validate() const {
   }
 }
 
-Snapshot read_snapshot(const std::string& path) {
+Snapshot read_snapshot_image(const void* data, std::size_t size, const std::string& path) {
   quiet_hdf5();
-  if (!std::filesystem::exists(path)) throw std::runtime_error("snapshot " + path + ": no such file");
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw std::runtime_error("snapshot " + path + ": not an HDF5 file");
-  H5Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!f.ok()) fail(path, "cannot open");
-  if (!has_attr(f, "format")) fail(path, "missing attribute /format (expected \"granmix-snapshot\")");
-  const std::string fmt = read_string_attr(path, f, "format", "/format");
+  const Source src{path, size};
+  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  bool signature = false;  // at 0, 512, 1024, 2048, ... (a user block may precede it)
+  for (std::size_t off = 0; off + 8 <= size && !signature; off = off ? 2 * off : 512)
+    signature = std::memcmp(static_cast<const char*>(data) + off, kSignature, 8) == 0;
+  if (!signature) throw std::runtime_error("snapshot " + path + ": not an HDF5 file");
+  // The file is parsed from memory (core driver over the image): the same code path for
+  // files on disk and for the fuzzer, and no read can go past the bytes that exist.
+  H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (!fapl.ok() || H5Pset_fapl_core(fapl, 1 << 16, 0) < 0 ||
+      H5Pset_file_image(fapl, const_cast<void*>(data), size) < 0)
+    fail_h5(path, "cannot set up the HDF5 reader");
+  H5Id f(H5Fopen(image_name(path).c_str(), H5F_ACC_RDONLY, fapl), H5Fclose);
+  if (!f.ok()) fail_h5(path, "cannot open (not a readable HDF5 file)");
+  if (!has_attr(f, "format")) fail_h5(path, "missing attribute /format (expected \"granmix-snapshot\")");
+  const std::string fmt = read_string_attr(src, f, "format", "/format");
   if (fmt != "granmix-snapshot") fail(path, "attribute /format is \"" + fmt + "\", expected \"granmix-snapshot\"");
-  if (!has_attr(f, "version")) fail(path, "missing attribute /version");
-  const auto ver = read_double_attr(path, f, "version", "/version");
+  if (!has_attr(f, "version")) fail_h5(path, "missing attribute /version");
+  const auto ver = read_double_attr(src, f, "version", "/version", 1);
   if (ver[0] != 1.0) fail(path, "attribute /version is " + std::to_string(ver[0]) + ", this reader knows version 1");
 
   Snapshot s;
-  if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail(path, "missing field /box");
+  if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /box");
   {
     H5Id g(H5Oopen(f, "box", H5P_DEFAULT), H5Oclose);
-    if (!has_attr(g, "lengths")) fail(path, "missing field /box attribute lengths");
-    const auto L = read_double_attr(path, g, "lengths", "/box lengths");
-    if (L.size() != 3) fail(path, "/box lengths must have 3 entries");
+    if (!g.ok()) fail_h5(path, "cannot open /box");
+    if (!has_attr(g, "lengths")) fail_h5(path, "missing field /box attribute lengths");
+    H5Id a(H5Aopen(g, "lengths", H5P_DEFAULT), H5Aclose);
+    H5Id sp(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
+    if (!sp.ok()) fail_h5(path, "cannot open /box lengths");
+    if (H5Sget_simple_extent_npoints(sp) != 3) fail(path, "/box lengths must have 3 entries");
+    const auto L = read_double_attr(src, g, "lengths", "/box lengths", 3);
     for (double v : L)
       if (!(v > 0) || !std::isfinite(v)) fail(path, "/box lengths must be finite and > 0");
     s.box = Box({L[0], L[1], L[2]});
   }
-  if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) fail(path, "missing field /particles");
+  if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /particles");
   std::size_t n = 0, nr = 0, ns = 0, nv = 0;
-  s.position = to_vec3(read_dataset<double>(path, f, "/particles/position", H5T_NATIVE_DOUBLE, 2, 3, n));
-  s.radius = read_dataset<double>(path, f, "/particles/radius", H5T_NATIVE_DOUBLE, 1, 1, nr);
-  s.species = read_dataset<std::int32_t>(path, f, "/particles/species", H5T_NATIVE_INT32, 1, 1, ns);
+  const std::string pos_name = "/particles/position";
+  s.position = to_vec3(read_dataset<double>(src, f, "/particles/position", H5T_NATIVE_DOUBLE, 2, 3, n));
+  s.radius = read_dataset<double>(src, f, "/particles/radius", H5T_NATIVE_DOUBLE, 1, 1, nr, &pos_name, n);
+  s.species = read_dataset<std::int32_t>(src, f, "/particles/species", H5T_NATIVE_INT32, 1, 1, ns, &pos_name, n);
   if (H5Lexists(f, "/particles/velocity", H5P_DEFAULT) > 0)
-    s.velocity = to_vec3(read_dataset<double>(path, f, "/particles/velocity", H5T_NATIVE_DOUBLE, 2, 3, nv));
+    s.velocity = to_vec3(read_dataset<double>(src, f, "/particles/velocity", H5T_NATIVE_DOUBLE, 2, 3, nv, &pos_name, n));
+  H5Eclear2(H5E_DEFAULT);
   if (H5Lexists(f, "material", H5P_DEFAULT) > 0) {
     H5Id g(H5Oopen(f, "material", H5P_DEFAULT), H5Oclose);
+    if (!g.ok()) fail_h5(path, "cannot open /material");
     auto get = [&](const char* a, double& dst) {
-      if (has_attr(g, a)) dst = read_double_attr(path, g, a, std::string("/material ") + a)[0];
+      if (has_attr(g, a)) dst = read_double_attr(src, g, a, std::string("/material ") + a, 1)[0];
     };
     get("density", s.material.density);
     get("stiffness", s.material.stiffness);
@@ -174,10 +303,16 @@ Snapshot read_snapshot(const std::string& path) {
   }
   if (H5Lexists(f, "state", H5P_DEFAULT) > 0) {
     H5Id g(H5Oopen(f, "state", H5P_DEFAULT), H5Oclose);
-    if (has_attr(g, "time")) s.time = read_double_attr(path, g, "time", "/state time")[0];
-    if (has_attr(g, "step")) s.step = std::int64_t(read_double_attr(path, g, "step", "/state step")[0]);
-    if (has_attr(g, "stage")) s.stage = read_string_attr(path, g, "stage", "/state stage");
+    if (!g.ok()) fail_h5(path, "cannot open /state");
+    if (has_attr(g, "time")) s.time = read_double_attr(src, g, "time", "/state time", 1)[0];
+    if (has_attr(g, "step")) {
+      const double st = read_double_attr(src, g, "step", "/state step", 1)[0];
+      if (!(std::fabs(st) < 9.2e18)) fail(path, "attribute /state step is out of range");
+      s.step = static_cast<std::int64_t>(st);
+    }
+    if (has_attr(g, "stage")) s.stage = read_string_attr(src, g, "stage", "/state stage");
   }
+  if (!f.release()) fail_h5(path, "cannot close");
   try {
     s.validate();
   } catch (const std::exception& e) {
@@ -188,82 +323,132 @@ Snapshot read_snapshot(const std::string& path) {
   return s;
 }
 
+Snapshot read_snapshot(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) throw std::runtime_error("snapshot " + path + ": no such file");
+    throw std::runtime_error("snapshot " + path + ": cannot open: " + std::strerror(errno));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st{};
+  if (::fstat(fd, &st) != 0) throw std::runtime_error("snapshot " + path + ": cannot stat: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw std::runtime_error("snapshot " + path + ": not a regular file");
+  std::vector<char> bytes(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  while (got < bytes.size()) {
+    const ssize_t r = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) throw std::runtime_error("snapshot " + path + ": read failed: " + std::strerror(errno));
+    if (r == 0) break;  // shrank while being read
+    got += static_cast<std::size_t>(r);
+  }
+  bytes.resize(got);
+  return read_snapshot_image(bytes.data(), bytes.size(), path);
+}
+
 namespace {
-void write_attr_double(hid_t obj, const char* name, const double* v, hsize_t n) {
+// Each helper throws naming the object; every libhdf5 return is checked.
+[[noreturn]] void wfail(const std::string& path, const std::string& what) {
+  throw std::runtime_error("cannot write " + path + ": " + what + hdf5_reason());
+}
+void write_attr_double(const std::string& path, hid_t obj, const char* name, const double* v, hsize_t n) {
   H5Id sp(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), H5Sclose);
-  H5Id a(H5Acreate2(obj, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  if (!a.ok() || H5Awrite(a, H5T_NATIVE_DOUBLE, v) < 0) throw std::runtime_error(std::string("cannot write attribute ") + name);
+  H5Id a(sp.ok() ? H5Acreate2(obj, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
+  if (!a.ok() || H5Awrite(a, H5T_NATIVE_DOUBLE, v) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
 }
-void write_attr_int(hid_t obj, const char* name, long long v) {
+void write_attr_int(const std::string& path, hid_t obj, const char* name, long long v) {
   H5Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id a(H5Acreate2(obj, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  if (!a.ok() || H5Awrite(a, H5T_NATIVE_LLONG, &v) < 0) throw std::runtime_error(std::string("cannot write attribute ") + name);
+  H5Id a(sp.ok() ? H5Acreate2(obj, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
+  if (!a.ok() || H5Awrite(a, H5T_NATIVE_LLONG, &v) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
 }
-void write_attr_string(hid_t obj, const char* name, const std::string& s) {
+// Fixed-length, NUL-terminated: readable without a trip through the global heap (what a
+// corrupted file's variable-length strings crashed libhdf5 on); h5py reads it as bytes.
+void write_attr_string(const std::string& path, hid_t obj, const char* name, const std::string& s) {
   H5Id t(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(t, H5T_VARIABLE);
-  H5Tset_cset(t, H5T_CSET_UTF8);
+  if (!t.ok() || H5Tset_size(t, s.size() + 1) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 ||
+      H5Tset_cset(t, H5T_CSET_UTF8) < 0)
+    wfail(path, std::string("attribute ") + name);
   H5Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id a(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  const char* p = s.c_str();
-  if (!a.ok() || H5Awrite(a, t, &p) < 0) throw std::runtime_error(std::string("cannot write attribute ") + name);
+  H5Id a(sp.ok() ? H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
+  if (!a.ok() || H5Awrite(a, t, s.c_str()) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
 }
-void write_dataset(hid_t file, const char* name, hid_t filetype, hid_t memtype, const void* data, hsize_t rows,
-                   hsize_t cols) {
+void write_dataset(const std::string& path, hid_t file, const char* name, hid_t filetype, hid_t memtype,
+                   const void* data, hsize_t rows, hsize_t cols) {
   const hsize_t dims[2] = {rows, cols};
   H5Id sp(H5Screate_simple(cols ? 2 : 1, dims, nullptr), H5Sclose);
-  H5Id d(H5Dcreate2(file, name, filetype, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (!d.ok() || (rows > 0 && H5Dwrite(d, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
-    throw std::runtime_error(std::string("cannot write dataset ") + name);
+  H5Id d(sp.ok() ? H5Dcreate2(file, name, filetype, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Dclose);
+  if (!d.ok() || (rows > 0 && H5Dwrite(d, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) || !d.release())
+    wfail(path, std::string("dataset ") + name);
+}
+void close_group(const std::string& path, H5Id& g, const char* name) {
+  if (!g.release()) wfail(path, std::string("group ") + name);
 }
 }  // namespace
 
 void write_snapshot(const std::string& path, const Snapshot& s) {
   s.validate();
   quiet_hdf5();
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  try {
+  // The file is built in memory (core driver, no backing store) and its image written out
+  // through AtomicFile: every byte reaches the disk through one checked write path, fsync'ed
+  // before the rename, and libhdf5 never holds a half-written file on disk.
+  std::vector<unsigned char> image;
+  {
+    H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    if (!fapl.ok() || H5Pset_fapl_core(fapl, 1 << 20, 0) < 0) wfail(path, "cannot set up the HDF5 writer");
+    H5Id f(H5Fcreate(image_name(path).c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
+    if (!f.ok()) wfail(path, "cannot create the HDF5 file");
+    write_attr_string(path, f, "format", "granmix-snapshot");
+    write_attr_int(path, f, "version", 1);
     {
-      H5Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-      if (!f.ok()) throw std::runtime_error("cannot create " + tmp);
-      write_attr_string(f, "format", "granmix-snapshot");
-      write_attr_int(f, "version", 1);
-      {
-        H5Id g(H5Gcreate2(f, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-        const Vec3 L = s.box.lengths();
-        const double l[3] = {L.x, L.y, L.z};
-        write_attr_double(g, "lengths", l, 3);
-      }
-      {
-        H5Id g(H5Gcreate2(f, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      }
-      const hsize_t n = s.size();
-      write_dataset(f, "/particles/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.position.data(), n, 3);
-      write_dataset(f, "/particles/radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.radius.data(), n, 0);
-      write_dataset(f, "/particles/species", H5T_STD_I32LE, H5T_NATIVE_INT32, s.species.data(), n, 0);
-      if (!s.velocity.empty())
-        write_dataset(f, "/particles/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.velocity.data(), n, 3);
-      {
-        H5Id g(H5Gcreate2(f, "material", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-        write_attr_double(g, "density", &s.material.density, 1);
-        write_attr_double(g, "stiffness", &s.material.stiffness, 1);
-        write_attr_double(g, "viscosity", &s.material.viscosity, 1);
-        write_attr_double(g, "background_viscosity", &s.material.background_viscosity, 1);
-      }
-      {
-        H5Id g(H5Gcreate2(f, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-        write_attr_double(g, "time", &s.time, 1);
-        write_attr_int(g, "step", s.step);
-        write_attr_string(g, "stage", s.stage);
-        for (const auto& [k, v] : s.attributes) write_attr_double(g, k.c_str(), &v, 1);
-      }
+      H5Id g(H5Gcreate2(f, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!g.ok()) wfail(path, "group /box");
+      const Vec3 L = s.box.lengths();
+      const double l[3] = {L.x, L.y, L.z};
+      write_attr_double(path, g, "lengths", l, 3);
+      close_group(path, g, "/box");
     }
-    std::filesystem::rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
+    {
+      H5Id g(H5Gcreate2(f, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!g.ok()) wfail(path, "group /particles");
+      close_group(path, g, "/particles");
+    }
+    const hsize_t n = s.size();
+    write_dataset(path, f, "/particles/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.position.data(), n, 3);
+    write_dataset(path, f, "/particles/radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.radius.data(), n, 0);
+    write_dataset(path, f, "/particles/species", H5T_STD_I32LE, H5T_NATIVE_INT32, s.species.data(), n, 0);
+    if (!s.velocity.empty())
+      write_dataset(path, f, "/particles/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.velocity.data(), n, 3);
+    {
+      H5Id g(H5Gcreate2(f, "material", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!g.ok()) wfail(path, "group /material");
+      write_attr_double(path, g, "density", &s.material.density, 1);
+      write_attr_double(path, g, "stiffness", &s.material.stiffness, 1);
+      write_attr_double(path, g, "viscosity", &s.material.viscosity, 1);
+      write_attr_double(path, g, "background_viscosity", &s.material.background_viscosity, 1);
+      close_group(path, g, "/material");
+    }
+    {
+      H5Id g(H5Gcreate2(f, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!g.ok()) wfail(path, "group /state");
+      write_attr_double(path, g, "time", &s.time, 1);
+      write_attr_int(path, g, "step", s.step);
+      write_attr_string(path, g, "stage", s.stage);
+      for (const auto& [k, v] : s.attributes) write_attr_double(path, g, k.c_str(), &v, 1);
+      close_group(path, g, "/state");
+    }
+    if (H5Fflush(f, H5F_SCOPE_LOCAL) < 0) wfail(path, "cannot flush the HDF5 file");
+    const ssize_t size = H5Fget_file_image(f, nullptr, 0);
+    if (size <= 0) wfail(path, "cannot get the HDF5 file image");
+    image.resize(static_cast<std::size_t>(size));
+    if (H5Fget_file_image(f, image.data(), image.size()) != size) wfail(path, "cannot get the HDF5 file image");
+    if (!f.release()) wfail(path, "cannot close the HDF5 file");
   }
+  AtomicFile out(path);
+  out.write(image.data(), image.size());
+  out.commit();
 }
 
 }  // namespace granmix

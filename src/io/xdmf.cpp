@@ -1,11 +1,10 @@
 // XDMF 3 light-data file next to an HDF5 snapshot (include/granmix/xdmf.hpp).
 #include "granmix/xdmf.hpp"
 
-#include <unistd.h>
+#include "granmix/atomic_file.hpp"
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -110,25 +109,7 @@ void write_xdmf(const std::string& h5_path, const Snapshot& s) {
   const std::string path = xdmf_path_for(h5_path);
   const std::string h5_name = std::filesystem::path(h5_path).filename().string();
   const std::string text = xdmf_text(h5_name, s);
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  try {
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw std::runtime_error("cannot create " + tmp);
-      out << text;
-      out.flush();
-      if (!out) throw std::runtime_error("cannot write " + tmp);
-    }
-    std::filesystem::rename(tmp, path);
-  } catch (const std::filesystem::filesystem_error& e) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + path + ": " + e.what());
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
-  }
+  write_file_atomically(path, text);
 }
 
 }  // namespace granmix
