@@ -15,6 +15,7 @@ option(GRANMIX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GRANMIX_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(GRANMIX_WITH_PORES "Build the CGAL pore analyser" ON)
 option(GRANMIX_WITH_SUNDIALS "Build the SUNDIALS equilibrium check and integrators" ON)
+option(GRANMIX_FUZZ "Build the libFuzzer targets in fuzz/ (clang; docs/fuzzing.md)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(GRANMIX_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
@@ -22,6 +23,16 @@ if(GRANMIX_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
 endif()
 if(GRANMIX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(GRANMIX_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRANMIX_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  # Every library source gets the fuzzer's coverage hooks and the sanitizers; the fuzz
+  # targets add -fsanitize=fuzzer (fuzz/CMakeLists.txt). UB aborts so libFuzzer sees it.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -71,6 +82,10 @@ if(GRANMIX_WITH_SUNDIALS)
                                   SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolspgmr)
     target_compile_definitions(granmix_sundials PUBLIC GRANMIX_HAVE_SUNDIALS=1)
   endif()
+endif()
+
+if(GRANMIX_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # ---- command line ----

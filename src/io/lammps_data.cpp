@@ -1,6 +1,7 @@
 // LAMMPS data files, atom_style sphere ("id type diameter density x y z [ix iy iz]"), so that
 // LAMMPS users can bring their packings (granmix import-lammps) and so that the peer
 // benchmark runs the very same states in both programs.
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -26,6 +27,10 @@ bool blank(const std::string& s) { return s.find_first_not_of(" \t\r") == std::s
 Snapshot read_lammps_data(const std::string& path) {
   std::ifstream in(path);
   if (!in) fail(path, 0, "cannot open");
+  return read_lammps_data(in, path);
+}
+
+Snapshot read_lammps_data(std::istream& in, const std::string& path) {
   std::string line;
   int ln = 1;
   std::getline(in, line);  // title line
@@ -53,12 +58,17 @@ Snapshot read_lammps_data(const std::string& path) {
       continue;
     }
     if (section.empty()) {
-      if (s.find("atoms") != std::string::npos) natoms = std::stoll(first);
+      if (s.find("atoms") != std::string::npos) {
+        std::istringstream t(s);
+        if (!(t >> natoms) || natoms < 0) fail(path, ln, "expected 'N atoms' with N >= 0");
+      }
       for (int k = 0; k < 3; ++k) {
         const std::string tag = std::string(1, "xyz"[k]) + "lo";
         if (s.find(tag) != std::string::npos) {
           std::istringstream t(s);
-          t >> lo[k] >> hi[k];
+          if (!(t >> lo[k] >> hi[k]) || !std::isfinite(lo[k]) || !std::isfinite(hi[k]) ||
+              !(hi[k] - lo[k] > 0) || !std::isfinite(hi[k] - lo[k]))
+            fail(path, ln, std::string("expected '") + "xyz"[k] + "lo " + "xyz"[k] + "hi' with finite lo < hi");
           have_box[k] = true;
         }
       }
@@ -72,6 +82,8 @@ Snapshot read_lammps_data(const std::string& path) {
       Atom a{};
       if (!(t >> id >> a.type >> a.d >> a.rho >> a.x >> a.y >> a.z))
         fail(path, ln, "expected 'id type diameter density x y z' in Atoms");
+      if (a.type < 1) fail(path, ln, "atom type must be >= 1");
+      if (!(a.rho > 0) || !std::isfinite(a.rho)) fail(path, ln, "atom density must be finite and > 0");
       atoms[id] = a;
     } else if (section == "Velocities") {
       Vec3 v;

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,7 +66,83 @@ std::string hdf5_reason() {
 struct Source {
   const std::string& path;
   std::size_t file_size;
+  const unsigned char* bytes;
+  std::size_t base;  // offset of the HDF5 signature (addresses in the file are relative to it)
 };
+
+std::uint64_t le(const unsigned char* p, int n) {
+  std::uint64_t v = 0;
+  for (int i = n - 1; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+// libhdf5 1.10 reads variable-length strings out of the file's global heap trusting what it
+// finds there (asserts, not checks): a collection with a zero-sized object makes it loop for
+// ever, an object index or length that does not match the heap makes it read or write out of
+// bounds. Before the variable-length string attribute `attr` is read, this checks every global
+// heap collection in the image (walking it as libhdf5 does) and the attribute's reference into
+// one (length, collection address, object index): it must name an existing object of that
+// very length.
+// Returns "" when safe, else what is wrong.
+std::string check_global_heaps(const Source& src, const char* attr) {
+  const unsigned char* b = src.bytes;
+  const std::size_t n = src.file_size;
+  // sizes of offsets and lengths from the superblock: this check assumes 8 and 8
+  const unsigned char* sb = b + src.base;
+  if (src.base + 16 > n) return "truncated superblock";
+  const int sb_version = sb[8];
+  const std::size_t at = sb_version <= 1 ? 13 : 9;
+  if (src.base + at + 2 > n || sb[at] != 8 || sb[at + 1] != 8) return "unsupported sizes of offsets or lengths";
+  std::map<std::uint64_t, std::map<std::uint32_t, std::uint64_t>> heaps;  // address -> index -> size
+  std::size_t skip_until = 0;
+  for (std::size_t off = 0; off + 16 <= n; ++off) {
+    if (off < skip_until || std::memcmp(b + off, "GCOL", 4) != 0) continue;
+    if (b[off + 4] != 1) return "global heap collection with an unknown version";
+    const std::uint64_t size = le(b + off + 8, 8);
+    if (size < 16 || size > n - off) return "global heap collection larger than the file";
+    std::map<std::uint32_t, std::uint64_t> objects;
+    std::size_t p = off + 16;
+    const std::size_t end = off + static_cast<std::size_t>(size);
+    while (p < end) {
+      if (p + 16 > end) break;  // a tail too small for a header: free space
+      const std::uint32_t idx = static_cast<std::uint32_t>(le(b + p, 2));
+      const std::uint64_t osize = le(b + p + 8, 8);
+      if (osize > end - p) return "global heap object larger than its collection";
+      const std::uint64_t need = idx > 0 ? 16 + ((osize + 7) & ~std::uint64_t(7)) : osize;
+      if (need < 16 || need > end - p) return "malformed global heap object";
+      if (idx > 0 && !objects.emplace(idx, osize).second) return "two global heap objects with one index";
+      p += static_cast<std::size_t>(need);
+    }
+    if (off < src.base) return "global heap collection before the superblock";
+    heaps[off - src.base] = std::move(objects);
+    skip_until = end;
+  }
+  // The attribute's own reference (4-byte length, 8-byte collection address, 4-byte object
+  // index) is its data, at the end of its attribute message: name, datatype and dataspace
+  // sizes in the message header give its place (version 1 pads each part to 8 bytes).
+  const std::string key = std::string(attr) + '\0';
+  bool found = false;
+  for (std::size_t pos = 9; pos + key.size() <= n; ++pos) {
+    if (std::memcmp(b + pos, key.data(), key.size()) != 0) continue;
+    for (const std::size_t hdr : {pos - 8, pos - 9}) {
+      const int version = b[hdr];
+      if (!((version == 1 || version == 2) && hdr == pos - 8) && !(version == 3 && hdr == pos - 9)) continue;
+      if (le(b + hdr + 2, 2) != key.size()) continue;
+      const std::uint64_t dt = le(b + hdr + 4, 2), ds = le(b + hdr + 6, 2);
+      auto pad = [&](std::uint64_t v) { return version == 1 ? (v + 7) & ~std::uint64_t(7) : v; };
+      const std::uint64_t data = pos + pad(key.size()) + pad(dt) + pad(ds);
+      if (data + 16 > n) continue;
+      found = true;
+      const auto h = heaps.find(le(b + data + 4, 8));
+      if (h == heaps.end()) return "variable-length data outside any global heap collection";
+      const auto o = h->second.find(static_cast<std::uint32_t>(le(b + data + 12, 4)));
+      if (o == h->second.end() || o->second != le(b + data, 4))
+        return "variable-length data that does not match the global heap";
+    }
+  }
+  if (!found) return "cannot locate the attribute's data";
+  return "";
+}
 
 bool has_attr(hid_t obj, const char* name) { return H5Aexists(obj, name) > 0; }
 
@@ -92,6 +169,103 @@ bool plain_number_type(hid_t t) {
   return false;
 }
 
+// libhdf5 1.10 allocates a metadata block of the size the file declares before it checks
+// that the block lies inside the file: a corrupted object header size or continuation length
+// makes it request gigabytes or petabytes (out of a 14 KB file). These checks look at the
+// bytes first: the object header at `addr` (relative to the base), each continuation chunk
+// it points to, and every local heap, must lie inside the file. Returns "" or what is wrong.
+std::string check_object_header(const Source& src, std::uint64_t addr) {
+  const unsigned char* b = src.bytes;
+  const std::size_t n = src.file_size;
+  struct Chunk {
+    std::uint64_t at, size;
+    bool v2, first;
+  };
+  std::vector<Chunk> todo;
+  auto inside = [&](std::uint64_t at, std::uint64_t len) { return at <= n && len <= n - at; };
+  const std::uint64_t a = src.base + addr;
+  if (addr > n || !inside(a, 16)) return "object header outside the file";
+  bool v2 = false;
+  if (std::memcmp(b + a, "OHDR", 4) == 0) {
+    v2 = true;
+    if (b[a + 4] != 2) return "object header with an unknown version";
+    const int flags = b[a + 5];
+    std::uint64_t p = a + 6 + ((flags & 0x20) ? 16 : 0) + ((flags & 0x10) ? 4 : 0);
+    const int w = 1 << (flags & 3);
+    if (!inside(p, w)) return "object header outside the file";
+    const std::uint64_t size = le(b + p, w);
+    p += w;
+    if (!inside(p, size) || !inside(p + size, 4)) return "object header larger than the file";
+    todo.push_back({p, size, true, true});
+  } else {
+    if (b[a] != 1) return "object header with an unknown version";
+    const std::uint64_t size = le(b + a + 8, 4);
+    if (!inside(a + 16, size)) return "object header larger than the file";
+    todo.push_back({a + 16, size, false, true});
+  }
+  const int v2flags = v2 ? b[a + 5] : 0;
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    if (k > 4096) return "too many object header continuation chunks";
+    Chunk c = todo[k];
+    if (!c.first && c.v2) {  // "OCHK" ... checksum
+      if (c.size < 8 || std::memcmp(b + c.at, "OCHK", 4) != 0) return "malformed object header continuation";
+      c.at += 4;
+      c.size -= 8;
+    }
+    const std::uint64_t hdr = v2 ? 4 + ((v2flags & 0x04) ? 2 : 0) : 8;
+    std::uint64_t p = c.at;
+    const std::uint64_t end = c.at + c.size;
+    while (p + hdr <= end) {
+      const unsigned type = v2 ? b[p] : static_cast<unsigned>(le(b + p, 2));
+      const std::uint64_t msize = v2 ? le(b + p + 1, 2) : le(b + p + 2, 2);
+      if (msize > end - p - hdr) return "object header message larger than its header";
+      if (type == 0x10) {  // continuation: offset, length
+        if (msize < 16) return "malformed object header continuation";
+        const std::uint64_t off = le(b + p + hdr, 8), len = le(b + p + hdr + 8, 8);
+        if (off > n || !inside(src.base + off, len)) return "object header continuation outside the file";
+        todo.push_back({src.base + off, len, v2, false});
+      }
+      p += hdr + msize;
+    }
+  }
+  return "";
+}
+
+// Every local heap ("HEAP", version 0: data segment size, free list offset, data address).
+std::string check_local_heaps(const Source& src) {
+  const unsigned char* b = src.bytes;
+  const std::size_t n = src.file_size;
+  for (std::size_t off = 0; off + 32 <= n; ++off) {
+    if (std::memcmp(b + off, "HEAP", 4) != 0 || b[off + 4] != 0) continue;
+    const std::uint64_t size = le(b + off + 8, 8), data = le(b + off + 24, 8);
+    if (size > n || data > n || src.base + data > n - size) return "local heap larger than the file";
+  }
+  return "";
+}
+
+// The root group's object header address from the superblock.
+std::string check_root(const Source& src) {
+  const unsigned char* sb = src.bytes + src.base;
+  const int version = sb[8];
+  const std::size_t at = version == 0 ? 64 : version == 1 ? 68 : version <= 3 ? 36 : 0;
+  if (at == 0) return "unknown superblock version";
+  if (src.base + at + 8 > src.file_size) return "truncated superblock";
+  const std::size_t sizes = version <= 1 ? 13 : 9;
+  if (sb[sizes] != 8 || sb[sizes + 1] != 8) return "unsupported sizes of offsets or lengths";
+  if (std::string why = check_local_heaps(src); !why.empty()) return why;
+  return check_object_header(src, le(sb + at, 8));
+}
+
+// Checks the header of the object that the link `name` (from `loc`) points to, before
+// libhdf5 loads it.
+void check_link_target(const Source& src, hid_t loc, const char* name, const std::string& field) {
+  H5L_info_t info{};
+  if (H5Lget_info(loc, name, &info, H5P_DEFAULT) < 0) fail_h5(src.path, "missing field " + field);
+  if (info.type != H5L_TYPE_HARD) fail(src.path, "field " + field + " is not a plain (hard) link");
+  if (const std::string why = check_object_header(src, info.u.address); !why.empty())
+    fail(src.path, "field " + field + ": " + why + " (corrupted file)");
+}
+
 std::string read_string_attr(const Source& src, hid_t obj, const char* name, const std::string& field) {
   H5Id a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
   if (!a.ok()) fail_h5(src.path, "cannot open attribute " + field);
@@ -103,6 +277,8 @@ std::string read_string_attr(const Source& src, hid_t obj, const char* name, con
   const htri_t vlen = H5Tis_variable_str(t);
   if (vlen < 0) fail_h5(src.path, "cannot read the type of attribute " + field);
   if (vlen > 0) {  // the form written before fixed-length strings (and h5py's default)
+    if (const std::string why = check_global_heaps(src, name); !why.empty())
+      fail(src.path, "attribute " + field + " cannot be read safely: " + why + " (corrupted file)");
     H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
     const H5T_cset_t cset = H5Tget_cset(t);
     if (cset != H5T_CSET_ASCII && cset != H5T_CSET_UTF8) fail_h5(src.path, "attribute " + field + " has an unknown character set");
@@ -154,6 +330,7 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
                             std::size_t& rows, const std::string* count_of = nullptr, std::size_t expect_rows = 0) {
   const std::string& path = src.path;
   if (H5Lexists(file, name, H5P_DEFAULT) <= 0) fail_h5(path, std::string("missing field ") + name);
+  check_link_target(src, file, name, name);
   H5Id d(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
   if (!d.ok()) fail_h5(path, std::string("cannot open field ") + name);
   H5Id t(H5Dget_type(d), H5Tclose);
@@ -245,18 +422,21 @@ void Snapshot::validate() const {
 
 Snapshot read_snapshot_image(const void* data, std::size_t size, const std::string& path) {
   quiet_hdf5();
-  const Source src{path, size};
+
   static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
   bool signature = false;  // at 0, 512, 1024, 2048, ... (a user block may precede it)
+  std::size_t base = 0;
   for (std::size_t off = 0; off + 8 <= size && !signature; off = off ? 2 * off : 512)
-    signature = std::memcmp(static_cast<const char*>(data) + off, kSignature, 8) == 0;
+    if ((signature = std::memcmp(static_cast<const char*>(data) + off, kSignature, 8) == 0)) base = off;
   if (!signature) throw std::runtime_error("snapshot " + path + ": not an HDF5 file");
+  const Source src{path, size, static_cast<const unsigned char*>(data), base};
   // The file is parsed from memory (core driver over the image): the same code path for
   // files on disk and for the fuzzer, and no read can go past the bytes that exist.
   H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   if (!fapl.ok() || H5Pset_fapl_core(fapl, 1 << 16, 0) < 0 ||
       H5Pset_file_image(fapl, const_cast<void*>(data), size) < 0)
     fail_h5(path, "cannot set up the HDF5 reader");
+  if (const std::string why = check_root(src); !why.empty()) fail(path, why + " (corrupted file)");
   H5Id f(H5Fopen(image_name(path).c_str(), H5F_ACC_RDONLY, fapl), H5Fclose);
   if (!f.ok()) fail_h5(path, "cannot open (not a readable HDF5 file)");
   if (!has_attr(f, "format")) fail_h5(path, "missing attribute /format (expected \"granmix-snapshot\")");
@@ -268,6 +448,7 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
 
   Snapshot s;
   if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /box");
+  check_link_target(src, f, "box", "/box");
   {
     H5Id g(H5Oopen(f, "box", H5P_DEFAULT), H5Oclose);
     if (!g.ok()) fail_h5(path, "cannot open /box");
@@ -282,6 +463,7 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
     s.box = Box({L[0], L[1], L[2]});
   }
   if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /particles");
+  check_link_target(src, f, "particles", "/particles");
   std::size_t n = 0, nr = 0, ns = 0, nv = 0;
   const std::string pos_name = "/particles/position";
   s.position = to_vec3(read_dataset<double>(src, f, "/particles/position", H5T_NATIVE_DOUBLE, 2, 3, n));
@@ -291,6 +473,7 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
     s.velocity = to_vec3(read_dataset<double>(src, f, "/particles/velocity", H5T_NATIVE_DOUBLE, 2, 3, nv, &pos_name, n));
   H5Eclear2(H5E_DEFAULT);
   if (H5Lexists(f, "material", H5P_DEFAULT) > 0) {
+    check_link_target(src, f, "material", "/material");
     H5Id g(H5Oopen(f, "material", H5P_DEFAULT), H5Oclose);
     if (!g.ok()) fail_h5(path, "cannot open /material");
     auto get = [&](const char* a, double& dst) {
@@ -302,6 +485,7 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
     get("background_viscosity", s.material.background_viscosity);
   }
   if (H5Lexists(f, "state", H5P_DEFAULT) > 0) {
+    check_link_target(src, f, "state", "/state");
     H5Id g(H5Oopen(f, "state", H5P_DEFAULT), H5Oclose);
     if (!g.ok()) fail_h5(path, "cannot open /state");
     if (has_attr(g, "time")) s.time = read_double_attr(src, g, "time", "/state time", 1)[0];

@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""Writes the seed corpora of the fuzz targets (docs/fuzzing.md) into fuzz/corpus/:
+
+  fuzz_lammps_data/  small LAMMPS data files (atom_style sphere): plain, with velocities and
+                     comments, an offset box, one atom
+  fuzz_snapshot/     small snapshots: as granmix writes them now (fixed-length strings, from
+                     `granmix import-lammps` of the data files above), in the old form
+                     (variable-length strings, as granmix wrote before and h5py writes by
+                     default), and with chunked + deflate storage and float32 / int64 types
+
+Usage: fuzz/make_corpus.py GRANMIX_EXE   (needs python3-h5py and numpy)
+The output is deterministic apart from HDF5's own bytes; rerun after a format change.
+"""
+import os
+import subprocess
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+LMP = os.path.join(HERE, "corpus", "fuzz_lammps_data")
+SNAP = os.path.join(HERE, "corpus", "fuzz_snapshot")
+
+DATA = {
+    "plain.data": """granmix test packing
+
+3 atoms
+2 atom types
+
+0 0.01 xlo xhi
+0 0.01 ylo yhi
+0 0.01 zlo zhi
+
+Atoms # sphere
+
+1 1 0.002 2500 0.001 0.001 0.001
+2 1 0.002 2500 0.005 0.005 0.005
+3 2 0.001 2500 0.008 0.002 0.009
+""",
+    "velocities.data": """LAMMPS data file via write_data, version 2Aug2023, timestep = 1000, units = si
+
+4 atoms
+2 atom types
+
+-0.005 0.005 xlo xhi
+-0.005 0.005 ylo yhi
+-0.005 0.005 zlo zhi
+
+Masses
+
+1 1
+2 1
+
+Atoms # sphere
+
+1 1 0.002 2500 -0.004 0.001 0.001 0 0 0
+2 1 0.002 2500 0.001 -0.003 0.002 0 0 1
+3 2 0.001 2500 0.004 0.004 -0.004 -1 0 0
+4 2 0.001 2500 0.0 0.0 0.0 0 0 0
+
+Velocities
+
+1 0.1 0 0 0 0 0
+2 0 0.2 0 0 0 0
+3 0 0 -0.3 0 0 0
+4 0.01 0.02 0.03 0 0 0
+""",
+    "one_atom.data": """one # comment
+1 atoms
+1 atom types
+0 1 xlo xhi
+0 2 ylo yhi
+0 3 zlo zhi
+Atoms # sphere
+7 1 0.5 1000 0.5 1.5 2.5
+""",
+}
+
+
+def old_style(path, chunked=False):
+    """A snapshot with variable-length string attributes (h5py's default for str)."""
+    with h5py.File(path, "w", libver="earliest") as f:
+        f.attrs["format"] = "granmix-snapshot"
+        f.attrs["version"] = np.int64(1)
+        f.create_group("box").attrs["lengths"] = np.array([1e-2, 1e-2, 1e-2])
+        p = f.create_group("particles")
+        kw = dict(chunks=True, compression="gzip", shuffle=True) if chunked else {}
+        pos = np.array([[1e-3, 1e-3, 1e-3], [5e-3, 5e-3, 5e-3], [8e-3, 2e-3, 9e-3]])
+        p.create_dataset("position", data=pos.astype(np.float32) if chunked else pos, **kw)
+        p.create_dataset("radius", data=np.array([1e-3, 1e-3, 5e-4]), **kw)
+        p.create_dataset("species", data=np.array([0, 0, 1], dtype=np.int64 if chunked else np.int32), **kw)
+        if chunked:
+            p.create_dataset("velocity", data=np.zeros((3, 3)), **kw)
+        m = f.create_group("material")
+        for k, v in dict(density=2500.0, stiffness=5e8, viscosity=0.0, background_viscosity=0.0).items():
+            m.attrs[k] = v
+        s = f.create_group("state")
+        s.attrs["time"] = 0.5
+        s.attrs["step"] = np.int64(12)
+        s.attrs["stage"] = "relaxed"
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    exe = sys.argv[1]
+    os.makedirs(LMP, exist_ok=True)
+    os.makedirs(SNAP, exist_ok=True)
+    for name, text in DATA.items():
+        with open(os.path.join(LMP, name), "w") as f:
+            f.write(text)
+        out = os.path.join(SNAP, "granmix_" + name.replace(".data", ".h5"))
+        subprocess.run([exe, "import-lammps", os.path.join(LMP, name), "--out", out], check=True,
+                       stdout=subprocess.DEVNULL)
+        # and the LAMMPS file granmix writes back (export-lammps)
+        subprocess.run([exe, "export-lammps", out, "--out", os.path.join(LMP, "export_" + name)], check=True,
+                       stdout=subprocess.DEVNULL)
+    old_style(os.path.join(SNAP, "old_vlen_strings.h5"))
+    old_style(os.path.join(SNAP, "old_chunked_gzip.h5"), chunked=True)
+
+
+if __name__ == "__main__":
+    main()
