@@ -2,8 +2,11 @@
 // that read_snapshot runs after reading a file (read_snapshot_image: libhdf5's core driver
 // over the bytes, then every check of the reader). A std::runtime_error is the expected
 // answer to a bad file; anything else (a crash, another exception, a leak, an allocation
-// beyond -malloc_limit_mb) is a finding.
+// beyond -malloc_limit_mb, an HDF5 handle left open) is a finding.
+#include <hdf5.h>
+
 #include <cstddef>
+#include <cstdlib>
 #include <cstdint>
 #include <stdexcept>
 
@@ -15,5 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     s.validate();  // what the reader returns must satisfy the contract
   } catch (const std::runtime_error&) {
   }
+  // every file, dataset, group, attribute and type the reader opened is closed again
+  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) std::abort();
   return 0;
 }
