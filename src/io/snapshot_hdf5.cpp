@@ -174,6 +174,34 @@ bool plain_number_type(hid_t t) {
 // makes it request gigabytes or petabytes (out of a 14 KB file). These checks look at the
 // bytes first: the object header at `addr` (relative to the base), each continuation chunk
 // it points to, and every local heap, must lie inside the file. Returns "" or what is wrong.
+// An attribute message: its name, datatype, dataspace and data must fit in the message
+// (libhdf5 1.10 copies element size x points bytes of data without checking).
+std::string check_attribute_message(const unsigned char* m, std::uint64_t msize) {
+  if (msize < 8) return "attribute message too short";
+  const int version = m[0];
+  if (version < 1 || version > 3) return "attribute message with an unknown version";
+  if (version >= 2 && (m[1] & 0x03)) return "attribute with a shared datatype or dataspace (not supported)";
+  const std::uint64_t name = le(m + 2, 2), dt = le(m + 4, 2), ds = le(m + 6, 2);
+  auto pad = [&](std::uint64_t v) { return version == 1 ? (v + 7) & ~std::uint64_t(7) : v; };
+  const std::uint64_t at_dt = (version == 3 ? 9 : 8) + pad(name), at_ds = at_dt + pad(dt), at_data = at_ds + pad(ds);
+  if (at_data > msize || dt < 8 || ds < 2) return "attribute message parts larger than the message";
+  const unsigned char* t = m + at_dt;
+  const std::uint64_t elem = le(t + 4, 4);
+  // variable-length data are stored as 16-byte heap references: libhdf5 sizes the buffer by
+  // the declared size but copies 16 bytes per element
+  if ((t[0] & 0x0f) == 9 && elem != 16) return "variable-length attribute with a wrong element size";
+  const unsigned char* d = m + at_ds;
+  const int rank = d[1];
+  if (rank > 32) return "attribute dataspace with too many dimensions";
+  if (d[0] != 1 && d[0] != 2) return "attribute dataspace with an unknown version";
+  const std::uint64_t dims_at = d[0] == 1 ? 8 : 4;
+  if (dims_at + 8 * std::uint64_t(rank) > ds) return "attribute dataspace larger than its message";
+  long double points = (d[0] == 2 && d[3] == 2) ? 0 : 1;  // version 2 type 2: null dataspace
+  for (int k = 0; k < rank; ++k) points *= static_cast<long double>(le(d + dims_at + 8 * k, 8));
+  if (points * elem > static_cast<long double>(msize - at_data)) return "attribute data larger than its message";
+  return "";
+}
+
 std::string check_object_header(const Source& src, std::uint64_t addr) {
   const unsigned char* b = src.bytes;
   const std::size_t n = src.file_size;
@@ -219,6 +247,9 @@ std::string check_object_header(const Source& src, std::uint64_t addr) {
       const unsigned type = v2 ? b[p] : static_cast<unsigned>(le(b + p, 2));
       const std::uint64_t msize = v2 ? le(b + p + 1, 2) : le(b + p + 2, 2);
       if (msize > end - p - hdr) return "object header message larger than its header";
+      if (type == 0x0C) {  // attribute
+        if (const std::string why = check_attribute_message(b + p + hdr, msize); !why.empty()) return why;
+      }
       if (type == 0x10) {  // continuation: offset, length
         if (msize < 16) return "malformed object header continuation";
         const std::uint64_t off = le(b + p + hdr, 8), len = le(b + p + hdr + 8, 8);
