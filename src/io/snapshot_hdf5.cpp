@@ -579,12 +579,13 @@ void write_attr_int(const std::string& path, hid_t obj, const char* name, long l
   H5Id a(sp.ok() ? H5Acreate2(obj, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
   if (!a.ok() || H5Awrite(a, H5T_NATIVE_LLONG, &v) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
 }
-// Fixed-length, NUL-terminated: readable without a trip through the global heap (what a
-// corrupted file's variable-length strings crashed libhdf5 on); h5py reads it as bytes.
+// Fixed-length, NUL-terminated, ASCII (older granmix builds read it too): readable without a
+// trip through the global heap (what corrupted variable-length strings crashed libhdf5 on);
+// h5py reads it as bytes.
 void write_attr_string(const std::string& path, hid_t obj, const char* name, const std::string& s) {
   H5Id t(H5Tcopy(H5T_C_S1), H5Tclose);
   if (!t.ok() || H5Tset_size(t, s.size() + 1) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 ||
-      H5Tset_cset(t, H5T_CSET_UTF8) < 0)
+      H5Tset_cset(t, H5T_CSET_ASCII) < 0)
     wfail(path, std::string("attribute ") + name);
   H5Id sp(H5Screate(H5S_SCALAR), H5Sclose);
   H5Id a(sp.ok() ? H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);

@@ -300,6 +300,29 @@ TEST(AtomicWrite, TemporariesNeverCollide) {
   ASSERT_EQ(text.size(), 4096u);
   EXPECT_EQ(text, std::string(4096, text[0]));
   EXPECT_EQ(d.names().size(), 1u);
+  // concurrent LAMMPS exports to one file (before: all through the one name OUT.tmp)
+  const std::string data = d.file("same.data");
+  kids.clear();
+  for (int k = 0; k < 6; ++k) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      try {
+        for (int i = 0; i < 10; ++i) write_lammps_data(data, packing(300 + 50 * k));
+      } catch (...) {
+        ::_exit(1);
+      }
+      ::_exit(0);
+    }
+    kids.push_back(pid);
+  }
+  for (pid_t pid : kids) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "a concurrent export failed";
+  }
+  const std::size_t n = read_lammps_data(data).size();
+  EXPECT_EQ((n - 300) % 50, 0u) << n;
+  EXPECT_EQ(d.names().size(), 2u);
 }
 
 // The final file has the usual permissions (umask applied), not mkstemp's 0600.

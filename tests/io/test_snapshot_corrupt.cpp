@@ -77,6 +77,7 @@ std::string describe(int r) {
 int read_in_child(const std::string& path) {
   const pid_t pid = ::fork();
   if (pid == 0) {
+    ::alarm(30);  // a hang becomes SIGALRM (14)
 #ifndef GRANMIX_TEST_ASAN
     const rlimit as{rlim_t(1) << 30, rlim_t(1) << 30};  // 1 GiB: a huge allocation fails
     ::setrlimit(RLIMIT_AS, &as);
