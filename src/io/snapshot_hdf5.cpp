@@ -389,7 +389,21 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
   if (elems * fsize > limit)
     fail(path, std::string("field ") + name + " declares " + std::to_string(dims[0]) +
                    " rows, more than the file (" + std::to_string(src.file_size) + " bytes) can hold");
-  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+  // Unfiltered contiguous and compact data must be stored whole, inside the file (libhdf5
+  // 1.10 copies extent x element size bytes from the storage it finds).
+  const H5D_layout_t layout = H5Pget_layout(dcpl);
+  if (layout == H5D_CONTIGUOUS || layout == H5D_COMPACT) {
+    const long double bytes = elems * fsize;
+    const hsize_t stored = H5Dget_storage_size(d);
+    const haddr_t offset = layout == H5D_CONTIGUOUS ? H5Dget_offset(d) : 0;
+    H5Eclear2(H5E_DEFAULT);
+    const bool unallocated = layout == H5D_CONTIGUOUS && offset == HADDR_UNDEF;
+    if (!unallocated && bytes > 0 &&
+        (static_cast<long double>(stored) != bytes ||
+         (layout == H5D_CONTIGUOUS && (offset > src.file_size - src.base || stored > src.file_size - src.base - offset))))
+      fail(path, std::string("field ") + name + " has storage that does not match its shape (corrupted file)");
+  }
+  if (layout == H5D_CHUNKED) {
     hsize_t chunk[2] = {0, 0};
     if (H5Pget_chunk(dcpl, 2, chunk) != rank) fail_h5(path, std::string("cannot read the chunks of field ") + name);
     long double celems = 1;
