@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -76,6 +77,13 @@ std::uint64_t le(const unsigned char* p, int n) {
   return v;
 }
 
+// The offset of the first `len` bytes equal to `pat` at or after `from`, or SIZE_MAX.
+std::size_t find_bytes(const unsigned char* b, std::size_t n, std::size_t from, const void* pat, std::size_t len) {
+  if (from >= n) return SIZE_MAX;
+  const void* hit = ::memmem(b + from, n - from, pat, len);
+  return hit ? static_cast<std::size_t>(static_cast<const unsigned char*>(hit) - b) : SIZE_MAX;
+}
+
 // libhdf5 1.10 reads variable-length strings out of the file's global heap trusting what it
 // finds there (asserts, not checks): a collection with a zero-sized object makes it loop for
 // ever, an object index or length that does not match the heap makes it read or write out of
@@ -95,8 +103,8 @@ std::string check_global_heaps(const Source& src, const char* attr) {
   if (src.base + at + 2 > n || sb[at] != 8 || sb[at + 1] != 8) return "unsupported sizes of offsets or lengths";
   std::map<std::uint64_t, std::map<std::uint32_t, std::uint64_t>> heaps;  // address -> index -> size
   std::size_t skip_until = 0;
-  for (std::size_t off = 0; off + 16 <= n; ++off) {
-    if (off < skip_until || std::memcmp(b + off, "GCOL", 4) != 0) continue;
+  for (std::size_t off = find_bytes(b, n, 0, "GCOL", 4); off != SIZE_MAX && off + 16 <= n; off = find_bytes(b, n, off + 1, "GCOL", 4)) {
+    if (off < skip_until) continue;
     if (b[off + 4] != 1) return "global heap collection with an unknown version";
     const std::uint64_t size = le(b + off + 8, 8);
     if (size < 16 || size > n - off) return "global heap collection larger than the file";
@@ -122,8 +130,8 @@ std::string check_global_heaps(const Source& src, const char* attr) {
   // sizes in the message header give its place (version 1 pads each part to 8 bytes).
   const std::string key = std::string(attr) + '\0';
   bool found = false;
-  for (std::size_t pos = 9; pos + key.size() <= n; ++pos) {
-    if (std::memcmp(b + pos, key.data(), key.size()) != 0) continue;
+  for (std::size_t pos = find_bytes(b, n, 9, key.data(), key.size()); pos != SIZE_MAX && pos + key.size() <= n;
+       pos = find_bytes(b, n, pos + 1, key.data(), key.size())) {
     for (const std::size_t hdr : {pos - 8, pos - 9}) {
       const int version = b[hdr];
       if (!((version == 1 || version == 2) && hdr == pos - 8) && !(version == 3 && hdr == pos - 9)) continue;
@@ -266,8 +274,8 @@ std::string check_object_header(const Source& src, std::uint64_t addr) {
 std::string check_local_heaps(const Source& src) {
   const unsigned char* b = src.bytes;
   const std::size_t n = src.file_size;
-  for (std::size_t off = 0; off + 32 <= n; ++off) {
-    if (std::memcmp(b + off, "HEAP", 4) != 0 || b[off + 4] != 0) continue;
+  for (std::size_t off = find_bytes(b, n, 0, "HEAP", 4); off != SIZE_MAX && off + 32 <= n; off = find_bytes(b, n, off + 1, "HEAP", 4)) {
+    if (b[off + 4] != 0) continue;
     const std::uint64_t size = le(b + off + 8, 8), data = le(b + off + 24, 8);
     if (size > n || data > n || src.base + data > n - size) return "local heap larger than the file";
   }
