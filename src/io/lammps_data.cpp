@@ -1,6 +1,7 @@
 // LAMMPS data files, atom_style sphere ("id type diameter density x y z [ix iy iz]"), so that
 // LAMMPS users can bring their packings (granmix import-lammps) and so that the peer
 // benchmark runs the very same states in both programs.
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -8,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 
 namespace granmix {
@@ -25,6 +27,10 @@ bool blank(const std::string& s) { return s.find_first_not_of(" \t\r") == std::s
 Snapshot read_lammps_data(const std::string& path) {
   std::ifstream in(path);
   if (!in) fail(path, 0, "cannot open");
+  return read_lammps_data(in, path);
+}
+
+Snapshot read_lammps_data(std::istream& in, const std::string& path) {
   std::string line;
   int ln = 1;
   std::getline(in, line);  // title line
@@ -52,12 +58,17 @@ Snapshot read_lammps_data(const std::string& path) {
       continue;
     }
     if (section.empty()) {
-      if (s.find("atoms") != std::string::npos) natoms = std::stoll(first);
+      if (s.find("atoms") != std::string::npos) {
+        std::istringstream t(s);
+        if (!(t >> natoms) || natoms < 0) fail(path, ln, "expected 'N atoms' with N >= 0");
+      }
       for (int k = 0; k < 3; ++k) {
         const std::string tag = std::string(1, "xyz"[k]) + "lo";
         if (s.find(tag) != std::string::npos) {
           std::istringstream t(s);
-          t >> lo[k] >> hi[k];
+          if (!(t >> lo[k] >> hi[k]) || !std::isfinite(lo[k]) || !std::isfinite(hi[k]) ||
+              !(hi[k] - lo[k] > 0) || !std::isfinite(hi[k] - lo[k]))
+            fail(path, ln, std::string("expected '") + "xyz"[k] + "lo " + "xyz"[k] + "hi' with finite lo < hi");
           have_box[k] = true;
         }
       }
@@ -71,6 +82,8 @@ Snapshot read_lammps_data(const std::string& path) {
       Atom a{};
       if (!(t >> id >> a.type >> a.d >> a.rho >> a.x >> a.y >> a.z))
         fail(path, ln, "expected 'id type diameter density x y z' in Atoms");
+      if (a.type < 1) fail(path, ln, "atom type must be >= 1");
+      if (!(a.rho > 0) || !std::isfinite(a.rho)) fail(path, ln, "atom density must be finite and > 0");
       atoms[id] = a;
     } else if (section == "Velocities") {
       Vec3 v;
@@ -112,25 +125,23 @@ Snapshot read_lammps_data(const std::string& path) {
 
 void write_lammps_data(const std::string& path, const Snapshot& s) {
   s.validate();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << std::setprecision(17);
-    out << "granmix snapshot (species A -> type 1, B -> type 2)\n\n" << s.size() << " atoms\n2 atom types\n\n";
-    const Vec3 L = s.box.lengths();
-    out << "0 " << L.x << " xlo xhi\n0 " << L.y << " ylo yhi\n0 " << L.z << " zlo zhi\n\nAtoms # sphere\n\n";
+  AtomicFile file(path);  // refuses a symlink at `path`; random O_EXCL temporary
+  std::ostringstream out;
+  out << std::setprecision(17);
+  out << "granmix snapshot (species A -> type 1, B -> type 2)\n\n" << s.size() << " atoms\n2 atom types\n\n";
+  const Vec3 L = s.box.lengths();
+  out << "0 " << L.x << " xlo xhi\n0 " << L.y << " ylo yhi\n0 " << L.z << " zlo zhi\n\nAtoms # sphere\n\n";
+  for (std::size_t i = 0; i < s.size(); ++i)
+    out << i + 1 << ' ' << s.species[i] + 1 << ' ' << 2 * s.radius[i] << ' ' << s.material.density << ' '
+        << s.position[i].x << ' ' << s.position[i].y << ' ' << s.position[i].z << '\n';
+  if (!s.velocity.empty()) {
+    out << "\nVelocities\n\n";
     for (std::size_t i = 0; i < s.size(); ++i)
-      out << i + 1 << ' ' << s.species[i] + 1 << ' ' << 2 * s.radius[i] << ' ' << s.material.density << ' '
-          << s.position[i].x << ' ' << s.position[i].y << ' ' << s.position[i].z << '\n';
-    if (!s.velocity.empty()) {
-      out << "\nVelocities\n\n";
-      for (std::size_t i = 0; i < s.size(); ++i)
-        out << i + 1 << ' ' << s.velocity[i].x << ' ' << s.velocity[i].y << ' ' << s.velocity[i].z << " 0 0 0\n";
-    }
-    if (!out) throw std::runtime_error("cannot write " + tmp);
+      out << i + 1 << ' ' << s.velocity[i].x << ' ' << s.velocity[i].y << ' ' << s.velocity[i].z << " 0 0 0\n";
   }
-  std::rename(tmp.c_str(), path.c_str());
+  if (!out) throw std::runtime_error("cannot write " + path + ": formatting failed");
+  file.write(out.view());
+  file.commit();
 }
 
 }  // namespace granmix
