@@ -1,8 +1,10 @@
 // Configuration of `granmix run` and `granmix sweep` (contracts.md "Configuration (TOML)").
 // Every key has the paper's value as default; unknown keys are errors that name them.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "granmix/material.hpp"
@@ -16,7 +18,7 @@ struct MixtureConfig {
   double r_a = 1.5e-3;     ///< m
   std::uint64_t seed = 1;
   double size_ratio() const;  ///< r_B / r_A = (phi n_a / n_b)^(1/3)
-  double beta() const { return double(n_b) / double(n_a + n_b); }
+  double beta() const { return double(n_b) / (double(n_a) + double(n_b)); }
 };
 
 struct ProtocolConfig {
@@ -81,14 +83,75 @@ struct RunConfig {
   ProtocolConfig protocol;
   SweepConfig sweep;
   std::string source_text;  ///< the TOML as given
+  /// The TOML had a [sweep] table: `granmix sweep` refuses a file without one rather than run
+  /// the paper's grid by default.
+  bool has_sweep_section = false;
 };
 
-/// Parses TOML text; throws std::invalid_argument naming the bad key.
-RunConfig parse_config(const std::string& toml_text, const std::string& origin = "config");
-RunConfig load_config(const std::string& path);
-/// Canonical TOML of every setting (what a run records).
+/// What parse_config and load_config check beyond the types and ranges of single keys.
+enum class Check {
+  keys,   ///< only each key's type and range (validate_keys)
+  run,    ///< what `granmix run` needs (validate_run); [sweep] keys in range, not checked against the mixture
+  sweep,  ///< what `granmix sweep` needs (validate_sweep): a [sweep] table, every run of its grid valid
+};
+
+/// Parses TOML text; throws std::invalid_argument naming the origin, the key and the value.
+RunConfig parse_config(const std::string& toml_text, const std::string& origin = "config", Check check = Check::run);
+/// Reads a regular file (a directory, a missing or unreadable file is an error naming it).
+RunConfig load_config(const std::string& path, Check check = Check::run);
+/// Canonical TOML of every setting (what a run records): every key of config_keys() in its
+/// order, values written by toml++. parse_config(to_toml(c)) reproduces c exactly.
 std::string to_toml(const RunConfig& c);
-/// Throws std::invalid_argument naming the key when a value is out of range.
-void validate(const RunConfig& c);
+
+/// Each key in its declared range (config_keys()); throws std::invalid_argument naming it.
+void validate_keys(const RunConfig& c);
+/// validate_keys and the relations `granmix run` needs between keys of [mixture], [material]
+/// and [protocol] (r_B <= r_A, no overdamped contact, nu_init < nu_0 < every state <= nu_max).
+void validate_run(const RunConfig& c);
+/// validate_keys, a [sweep] table (has_sweep_section), and validate_run of every run of the
+/// grid (mixture.n_b and mixture.seed replaced by each grid point's; the file's own are unused).
+void validate_sweep(const RunConfig& c);
+/// The same as validate_run (the name from before run and sweep were validated apart).
+inline void validate(const RunConfig& c) { validate_run(c); }
+
+/// The keys whose values differ between a and b ("protocol.nu_states"), in config_keys() order;
+/// with_sweep = false leaves the [sweep] keys out (what identifies one run).
+std::vector<std::string> differing_keys(const RunConfig& a, const RunConfig& b, bool with_sweep = true);
+
+/// One configuration key. config_keys() is the one declaration of every key: it drives
+/// parse_config, validate_keys, to_toml and `granmix config --list`. The defaults are those
+/// of the structs above (RunConfig{}).
+struct ConfigKey {
+  enum class Type { integer, number, string, boolean, numbers, integers };
+  template <class T>
+  using Field = T& (*)(RunConfig&);
+  using FieldRef = std::variant<Field<int>, Field<std::uint64_t>, Field<double>, Field<std::string>, Field<bool>,
+                                Field<std::vector<double>>, Field<std::vector<int>>, Field<std::vector<std::uint64_t>>>;
+
+  const char* section;  ///< "mixture", "material", "protocol" or "sweep"
+  const char* name;     ///< "n_a"
+  Type type;
+  FieldRef field;
+  /// number, numbers (each entry): lo <= x <= hi, or lo < x / x < hi when open
+  double lo = 0, hi = 0;
+  bool lo_open = false, hi_open = false;
+  /// integer, integers (each entry): ilo <= x <= ihi, checked in 64 bits before narrowing
+  std::int64_t ilo = 0, ihi = 0;
+  std::vector<std::string> choices;  ///< string: the allowed values
+  std::size_t max_entries = 0;       ///< lists: 1 to max_entries entries, no two equal
+  /// numbers: entries must also differ when written with this many decimals (-1: no rule)
+  int distinct_decimals = -1;
+  const char* unit;     ///< "m", "kg/s", "t_c(AA)" (contact duration of two coarse spheres), "" for none
+  const char* meaning;  ///< one line
+
+  std::string full_name() const { return std::string(section) + "." + name; }
+  const char* type_name() const;
+  std::string range_text() const;                   ///< "[1, 1000000000]", "(0, 1)", "\"fire\" or \"damped\""
+  std::string value_text(const RunConfig& c) const;  ///< the value as to_toml writes it
+};
+const std::vector<ConfigKey>& config_keys();
+
+/// The engine's limit on N_A + N_B (particle indices are 32-bit).
+inline constexpr std::int64_t kMaxParticles = 1'000'000'000;
 
 }  // namespace granmix

@@ -1,10 +1,24 @@
 #include "granmix/config.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
+
+// toml++ writes doubles with 17 significant digits (phi = 0.050000000000000003) unless it may
+// use <charconv>, which it turns off for every GCC and Clang; libstdc++ >= 11 has the
+// floating-point to_chars/from_chars, whose shortest form reads back to the same bits.
+// Only this file includes toml++, so the setting is the same for the whole program.
+#if defined(__cpp_lib_to_chars) && __cpp_lib_to_chars >= 201611L && !defined(TOML_FLOAT_CHARCONV)
+#define TOML_FLOAT_CHARCONV 1
+#endif
 #include <toml++/toml.h>
 
 namespace granmix {
@@ -13,85 +27,435 @@ double MixtureConfig::size_ratio() const { return std::cbrt(phi * double(n_a) / 
 
 namespace {
 
-[[noreturn]] void bad(const std::string& key, const std::string& why) {
-  throw std::invalid_argument("config: " + key + ": " + why);
+using Type = ConfigKey::Type;
+constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument("config: " + what); }
+
+/// Shortest text that reads back to the same double, for messages ("0", "1e+06", "inf").
+std::string num(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
 }
 
-struct Reader {
-  const toml::table& root;
-  std::string section;
-  const toml::table* tbl = nullptr;
-  std::set<std::string> seen;
+/// A TOML basic string ("..."): toml++'s default would write 'literal' strings.
+std::string quoted(const std::string& s) {
+  std::ostringstream os;
+  os << toml::toml_formatter{toml::value<std::string>(s), toml::format_flags::none};
+  return os.str();
+}
 
-  Reader(const toml::table& r, const std::string& s) : root(r), section(s) {
-    if (auto* node = root.get(s)) {
-      tbl = node->as_table();
-      if (!tbl) bad(s, "must be a table [" + s + "]");
-    }
-  }
-  std::string key(const std::string& k) const { return section + "." + k; }
-  const toml::node* get(const std::string& k) {
-    seen.insert(k);
-    return tbl ? tbl->get(k) : nullptr;
-  }
-  void number(const std::string& k, double& v) {
-    if (auto* n = get(k)) {
-      if (auto d = n->value<double>()) v = *d;
-      else bad(key(k), "must be a number");
-    }
-  }
-  template <class I>
-  void integer(const std::string& k, I& v) {
-    if (auto* n = get(k)) {
-      if (!n->is_integer()) bad(key(k), "must be an integer");
-      const auto x = n->value<std::int64_t>().value();
-      if (x < 0) bad(key(k), "must be >= 0");
-      v = I(x);
-    }
-  }
-  void string(const std::string& k, std::string& v) {
-    if (auto* n = get(k)) {
-      if (auto s = n->value<std::string>()) v = *s;
-      else bad(key(k), "must be a string");
-    }
-  }
-  void boolean(const std::string& k, bool& v) {
-    if (auto* n = get(k)) {
-      if (!n->is_boolean()) bad(key(k), "must be true or false");
-      v = n->value<bool>().value();
-    }
-  }
-  template <class T>
-  void list(const std::string& k, std::vector<T>& v) {
-    if (auto* n = get(k)) {
-      auto* a = n->as_array();
-      if (!a) bad(key(k), "must be an array");
-      std::vector<T> out;
-      for (auto& e : *a) {
-        if constexpr (std::is_floating_point_v<T>) {
-          auto d = e.value<double>();
-          if (!d) bad(key(k), "must be an array of numbers");
-          out.push_back(*d);
-        } else {
-          if (!e.is_integer()) bad(key(k), "must be an array of integers");
-          const auto x = e.value<std::int64_t>().value();
-          if (x < 0) bad(key(k), "entries must be >= 0");
-          out.push_back(T(x));
-        }
-      }
-      v = out;
-    }
-  }
-  void finish() {
-    if (!tbl) return;
-    for (auto& [k, _] : *tbl)
-      if (!seen.count(std::string(k.str()))) bad(key(std::string(k.str())), "unknown key");
-  }
+// Field accessors: `+` turns the captureless lambda into the function pointer ConfigKey holds.
+#define GM_FIELD(path) (+[](RunConfig& c) -> auto& { return c.path; })
+
+ConfigKey base(const char* sec, const char* name, Type type, ConfigKey::FieldRef f) {
+  ConfigKey k{};
+  k.section = sec;
+  k.name = name;
+  k.type = type;
+  k.field = f;
+  return k;
+}
+ConfigKey integer(const char* sec, const char* name, ConfigKey::FieldRef f, std::int64_t lo, std::int64_t hi,
+                  const char* meaning) {
+  ConfigKey k = base(sec, name, Type::integer, f);
+  k.ilo = lo;
+  k.ihi = hi;
+  k.unit = "";
+  k.meaning = meaning;
+  return k;
+}
+ConfigKey integers(const char* sec, const char* name, ConfigKey::FieldRef f, std::int64_t lo, std::int64_t hi,
+                   std::size_t max_entries, const char* meaning) {
+  ConfigKey k = integer(sec, name, f, lo, hi, meaning);
+  k.type = Type::integers;
+  k.max_entries = max_entries;
+  return k;
+}
+struct Interval {
+  double lo, hi;
+  bool lo_open, hi_open;
 };
+constexpr Interval closed(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr Interval open(double lo, double hi) { return {lo, hi, true, true}; }
+constexpr Interval open_closed(double lo, double hi) { return {lo, hi, true, false}; }
+constexpr Interval closed_open(double lo, double hi) { return {lo, hi, false, true}; }
+ConfigKey number(const char* sec, const char* name, ConfigKey::FieldRef f, Interval r, const char* unit,
+                 const char* meaning) {
+  ConfigKey k = base(sec, name, Type::number, f);
+  k.lo = r.lo;
+  k.hi = r.hi;
+  k.lo_open = r.lo_open;
+  k.hi_open = r.hi_open;
+  k.unit = unit;
+  k.meaning = meaning;
+  return k;
+}
+ConfigKey numbers(const char* sec, const char* name, ConfigKey::FieldRef f, Interval r, std::size_t max_entries,
+                  int distinct_decimals, const char* unit, const char* meaning) {
+  ConfigKey k = number(sec, name, f, r, unit, meaning);
+  k.type = Type::numbers;
+  k.max_entries = max_entries;
+  k.distinct_decimals = distinct_decimals;
+  return k;
+}
+ConfigKey choice(const char* sec, const char* name, ConfigKey::FieldRef f, std::vector<std::string> choices,
+                 const char* meaning) {
+  ConfigKey k = base(sec, name, Type::string, f);
+  k.choices = std::move(choices);
+  k.unit = "";
+  k.meaning = meaning;
+  return k;
+}
+ConfigKey flag(const char* sec, const char* name, ConfigKey::FieldRef f, const char* meaning) {
+  ConfigKey k = base(sec, name, Type::boolean, f);
+  k.unit = "";
+  k.meaning = meaning;
+  return k;
+}
+
+std::vector<ConfigKey> make_keys() {
+  // Ranges: physical for the material and the mixture (grains from 1 um to 10 m, soft to hard),
+  // the protocol's where a value outside would skip a stage, never finish or switch a check off.
+  const char* tc = "t_c(AA)";
+  return {
+      integer("mixture", "n_a", GM_FIELD(mixture.n_a), 1, kMaxParticles, "N_A^T, number of coarse spheres (A)"),
+      integer("mixture", "n_b", GM_FIELD(mixture.n_b), 1, kMaxParticles,
+              "N_B^T, number of fine spheres (B); needs n_b >= phi n_a (r_B <= r_A)"),
+      number("mixture", "phi", GM_FIELD(mixture.phi), open(0, 1), "", "Phi = V_B / V_A, solid volume of B over A"),
+      number("mixture", "r_a", GM_FIELD(mixture.r_a), closed(1e-6, 10), "m",
+             "radius of A; r_B = r_a (phi n_a / n_b)^(1/3)"),
+      integer("mixture", "seed", GM_FIELD(mixture.seed), 0, kInt64Max,
+              "seed of the random gas (positions, species order, velocities)"),
+
+      number("material", "density", GM_FIELD(material.density), closed(1, 1e5), "kg/m^3", "rho, of both species"),
+      number("material", "stiffness", GM_FIELD(material.stiffness), closed(1e-3, 1e15), "kg/s^2",
+             "k, normal spring of the linear contact"),
+      number("material", "viscosity", GM_FIELD(material.viscosity), closed(0, 1e12), "kg/s",
+             "gamma, normal dashpot; every contact underdamped (gamma^2 < 4 k m_ij)"),
+      number("material", "background_viscosity", GM_FIELD(material.background_viscosity), closed(0, 1e12), "kg/s",
+             "gamma_b, drag -gamma_b v on every particle"),
+
+      number("protocol", "nu_init", GM_FIELD(protocol.nu_init), open(0, 0.5), "",
+             "volume fraction of the random gas (random insertion)"),
+      number("protocol", "nu_0", GM_FIELD(protocol.nu_0), open(0, 0.95), "",
+             "end of the preparation compression and of the unloading; nu_init < nu_0 < nu_max"),
+      number("protocol", "nu_max", GM_FIELD(protocol.nu_max), open(0, 0.95), "", "top of the loading"),
+      numbers("protocol", "nu_states", GM_FIELD(protocol.nu_states), open(0, 0.95), 1000, 4, "",
+              "states captured on the unloading, each in (nu_0, nu_max], distinct at 4 decimals (run tags)"),
+      number("protocol", "strain_rate_tc", GM_FIELD(protocol.strain_rate_tc), closed_open(1e-7, 0.1), "1/t_c(AA)",
+             "volumetric strain rate of loading and unloading, times t_c(AA)"),
+      number("protocol", "prep_rate_tc", GM_FIELD(protocol.prep_rate_tc), closed_open(1e-7, 0.1), "1/t_c(AA)",
+             "strain rate of the preparation compression of the gas to nu_0, times t_c(AA)"),
+      number("protocol", "randomize_tc", GM_FIELD(protocol.randomize_tc), closed(0, 1e6), tc,
+             "mixing time of the gas at nu_init"),
+      number("protocol", "gas_speed", GM_FIELD(protocol.gas_speed), closed(0, 1e3), "m/s",
+             "initial rms speed of the gas; 0: 0.02 r_a / t_c(AA)"),
+      choice("protocol", "relax_method", GM_FIELD(protocol.relax_method), {"damped", "fire"},
+             "relaxation of the states: FIRE minimisation or the paper's damped dynamics"),
+      number("protocol", "relax_ke_ratio", GM_FIELD(protocol.relax_ke_ratio), open(0, 1), "",
+             "damped: relaxed when E_kin / E_pot is below this and the force test passes"),
+      number("protocol", "relax_force_tol", GM_FIELD(protocol.relax_force_tol), open_closed(0, 0.1), "",
+             "relaxed when max |F_i| / <|f_c|> is below this (FIRE: this test alone)"),
+      number("protocol", "relax_max_tc", GM_FIELD(protocol.relax_max_tc), open_closed(0, 1e6), tc,
+             "give up relaxing a state after this time; the state is flagged"),
+      number("protocol", "relax_prep_tc", GM_FIELD(protocol.relax_prep_tc), closed(0, 1e6), tc,
+             "relaxation at nu_0 after the preparation"),
+      number("protocol", "dnu", GM_FIELD(protocol.dnu), open(0, 0.01), "",
+             "volumetric step d nu of the perturbation bulk modulus"),
+      number("protocol", "mass_scaling", GM_FIELD(protocol.mass_scaling), closed(1, 1e4), "",
+             "factor on the mass of B in the quasi-static stages (1: off)"),
+      number("protocol", "dt_fraction", GM_FIELD(protocol.dt_fraction), closed(1e-4, 0.2), "",
+             "time step dt = dt_fraction * min t_c"),
+      choice("protocol", "detector", GM_FIELD(protocol.detector), {"hgrid", "cells", "hgrid-topdown", "brute"},
+             "contact detection"),
+      number("protocol", "skin", GM_FIELD(protocol.skin), closed(0, 5), "r_min", "Verlet skin, in smallest radii"),
+      number("protocol", "pv_every_tc", GM_FIELD(protocol.pv_every_tc), closed(0.1, 100), tc,
+             "interval of the p-V samples and of the stability check"),
+      flag("protocol", "remove_fines_state", GM_FIELD(protocol.remove_fines_state),
+           "also measure K with every B removed (beta -> 1 limit)"),
+      choice("protocol", "bulk_modulus", GM_FIELD(protocol.bulk_modulus), {"linear", "perturbation"},
+             "method of column K: relax after a step dnu, or linear response"),
+      flag("protocol", "bulk_modulus_crosscheck", GM_FIELD(protocol.bulk_modulus_crosscheck),
+           "also compute the other method's K (its own columns)"),
+      flag("protocol", "accept_polished", GM_FIELD(protocol.accept_polished),
+           "replace a relaxed state by its Newton-polished one when safe (needs SUNDIALS)"),
+
+      integers("sweep", "n_b", GM_FIELD(sweep.n_b), 1, kMaxParticles, 10000,
+               "N_B of the runs of the grid, each >= phi n_a, distinct"),
+      integers("sweep", "seeds", GM_FIELD(sweep.seeds), 0, kInt64Max, 10000, "seeds of each N_B, distinct"),
+      integer("sweep", "jobs", GM_FIELD(sweep.jobs), 1, 256, "runs at a time (processes)"),
+      choice("sweep", "order", GM_FIELD(sweep.order), {"longest-first", "shortest-first"},
+             "order of the runs: best use of the cores, or the most finished runs early"),
+  };
+}
+#undef GM_FIELD
+
+const char* const kSections[] = {"mixture", "material", "protocol", "sweep"};
+
+bool in_range(const ConfigKey& k, double x) {
+  return std::isfinite(x) && (k.lo_open ? x > k.lo : x >= k.lo) && (k.hi_open ? x < k.hi : x <= k.hi);
+}
+
+/// "must be a finite number in [1e-06, 10] m" etc.: the second half of every range error.
+std::string must(const ConfigKey& k, bool entry = false) {
+  std::string s = entry ? "each entry must be " : "must be ";
+  switch (k.type) {
+    case Type::integer:
+    case Type::integers: s += "an integer in "; break;
+    case Type::number:
+    case Type::numbers: s += "a finite number in "; break;
+    case Type::string: s += "one of "; break;
+    case Type::boolean: s += "true or false"; return s;
+  }
+  s += k.range_text();
+  if (*k.unit) s += std::string(" ") + k.unit;
+  return s;
+}
+
+void check_number(const ConfigKey& k, double x) {
+  if (!in_range(k, x)) bad(k.full_name() + " = " + num(x) + ": " + must(k));
+}
+void check_integer(const ConfigKey& k, std::int64_t x) {
+  if (x < k.ilo || x > k.ihi) bad(k.full_name() + " = " + std::to_string(x) + ": " + must(k));
+}
+/// Same check for a value already narrowed (validate_keys of a RunConfig built in code).
+template <class I>
+void check_integer_value(const ConfigKey& k, I x) {
+  if constexpr (std::is_unsigned_v<I>) {
+    if (x > std::uint64_t(kInt64Max)) bad(k.full_name() + " = " + std::to_string(x) + ": " + must(k));
+  }
+  check_integer(k, std::int64_t(x));
+}
+void check_string(const ConfigKey& k, const std::string& s) {
+  for (const auto& c : k.choices)
+    if (s == c) return;
+  bad(k.full_name() + " = " + quoted(s) + ": " + must(k));
+}
+template <class T>
+void check_list(const ConfigKey& k, const std::vector<T>& v) {
+  if (v.empty()) bad(k.full_name() + ": must not be empty");
+  if (v.size() > k.max_entries)
+    bad(k.full_name() + ": " + std::to_string(v.size()) + " entries, at most " + std::to_string(k.max_entries));
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!in_range(k, v[i])) bad(k.full_name() + ": entry " + num(v[i]) + ": " + must(k, true));
+    } else {
+      if constexpr (std::is_unsigned_v<T>)
+        if (v[i] > std::uint64_t(kInt64Max))
+          bad(k.full_name() + ": entry " + std::to_string(v[i]) + ": " + must(k, true));
+      if (std::int64_t(v[i]) < k.ilo || std::int64_t(v[i]) > k.ihi)
+        bad(k.full_name() + ": entry " + std::to_string(v[i]) + ": " + must(k, true));
+    }
+  }
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      if constexpr (std::is_floating_point_v<T>) {
+        if (v[i] == v[j]) bad(k.full_name() + ": " + num(v[i]) + " is listed twice");
+        if (k.distinct_decimals >= 0) {
+          char a[64], b[64];
+          std::snprintf(a, sizeof a, "%.*f", k.distinct_decimals, v[i]);
+          std::snprintf(b, sizeof b, "%.*f", k.distinct_decimals, v[j]);
+          if (std::strcmp(a, b) == 0)
+            bad(k.full_name() + ": " + num(v[j]) + " and " + num(v[i]) + " are the same state at " +
+                std::to_string(k.distinct_decimals) + " decimals (" + a + ", the runs' tags): states must differ at " +
+                std::to_string(k.distinct_decimals) + " decimals");
+        }
+      } else {
+        if (v[i] == v[j]) bad(k.full_name() + ": " + std::to_string(v[i]) + " is listed twice");
+      }
+    }
+}
+
+void check_key(const ConfigKey& k, const RunConfig& c) {
+  auto& rc = const_cast<RunConfig&>(c);  // the accessors are shared with the parser; read only here
+  std::visit(
+      [&](auto f) {
+        auto& v = f(rc);
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, double>) check_number(k, v);
+        else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, std::uint64_t>) check_integer_value(k, v);
+        else if constexpr (std::is_same_v<T, std::string>) check_string(k, v);
+        else if constexpr (std::is_same_v<T, bool>) {
+        } else check_list(k, v);
+      },
+      k.field);
+}
+
+/// The text of a TOML node for messages ("1e+300", "\"x\"", "[1, 2]").
+std::string node_text(const toml::node& n) {
+  std::ostringstream os;
+  n.visit([&](auto& x) {
+    if constexpr (toml::is_table<decltype(x)>) os << "{...}";
+    else os << x;
+  });
+  std::string s = os.str();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+template <class I>
+I narrow_integer(const ConfigKey& k, const toml::node& n, const char* entry) {
+  if (!n.is_integer()) {
+    bad(k.full_name() + (*entry ? std::string(": entry ") : std::string(" = ")) + node_text(n) + ": " +
+        must(k, *entry != 0) + (n.is_floating_point() ? " (written without a decimal point or exponent)" : ""));
+  }
+  const std::int64_t x = *n.value_exact<std::int64_t>();
+  if (x < k.ilo || x > k.ihi)
+    bad(k.full_name() + (*entry ? ": entry " : " = ") + std::to_string(x) + ": " + must(k, *entry != 0));
+  static_assert(sizeof(I) <= sizeof(std::int64_t));
+  return I(x);  // in range, and every range fits its field (the test ConfigKeys.RangesFitTheirFields)
+}
+
+double read_number(const ConfigKey& k, const toml::node& n, const char* entry) {
+  if (!n.is_number())
+    bad(k.full_name() + (*entry ? std::string(": entry ") : std::string(" = ")) + node_text(n) + ": " +
+        must(k, *entry != 0));
+  const double x = n.is_integer() ? double(*n.value_exact<std::int64_t>()) : *n.value_exact<double>();
+  if (!in_range(k, x))
+    bad(k.full_name() + (*entry ? ": entry " : " = ") + num(x) + ": " + must(k, *entry != 0));
+  return x;
+}
+
+void read_key(const ConfigKey& k, const toml::node& n, RunConfig& c) {
+  std::visit(
+      [&](auto f) {
+        auto& v = f(c);
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, double>) {
+          v = read_number(k, n, "");
+        } else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, std::uint64_t>) {
+          v = narrow_integer<T>(k, n, "");
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          if (!n.is_string()) bad(k.full_name() + " = " + node_text(n) + ": " + must(k));
+          v = *n.value_exact<std::string>();
+          check_string(k, v);
+        } else if constexpr (std::is_same_v<T, bool>) {
+          if (!n.is_boolean()) bad(k.full_name() + " = " + node_text(n) + ": " + must(k));
+          v = *n.value_exact<bool>();
+        } else {
+          const toml::array* a = n.as_array();
+          if (!a) bad(k.full_name() + " = " + node_text(n) + ": must be an array [...]: " + must(k, true));
+          T out;
+          if (a->size() > k.max_entries)
+            bad(k.full_name() + ": " + std::to_string(a->size()) + " entries, at most " + std::to_string(k.max_entries));
+          for (const toml::node& e : *a) {
+            if constexpr (std::is_same_v<T, std::vector<double>>) out.push_back(read_number(k, e, "each"));
+            else out.push_back(narrow_integer<typename T::value_type>(k, e, "each"));
+          }
+          check_list(k, out);
+          v = std::move(out);
+        }
+      },
+      k.field);
+}
+
+/// With the mixture's n_b named `nb_key` ("mixture.n_b", or "sweep.n_b" for a grid point).
+void validate_relations(const RunConfig& c, const std::string& nb_key) {
+  const auto& m = c.mixture;
+  const std::string nb = nb_key + " = " + std::to_string(m.n_b);
+  if (std::int64_t(m.n_a) + std::int64_t(m.n_b) > kMaxParticles)
+    bad("mixture.n_a + " + nb_key + " = " + std::to_string(std::int64_t(m.n_a) + std::int64_t(m.n_b)) +
+        ": must be at most " + std::to_string(kMaxParticles) + " particles");
+  const double ratio = m.size_ratio();
+  if (ratio > 1.0 + 1e-12)
+    bad(nb + ": gives r_B/r_A = (phi n_a / n_b)^(1/3) = " + num(ratio) + " > 1 (needs n_b >= phi n_a = " +
+        num(m.phi * m.n_a) + ")");
+  // every pair underdamped, else t_c (the unit of every duration) is undefined
+  const Material& mat = c.material;
+  const double mb = mat.mass(m.r_a * ratio);
+  const double mij = Material::reduced_mass(mb, mb);  // the lightest pair, the first to overdamp
+  if (!(mat.viscosity * mat.viscosity < 4.0 * mat.stiffness * mij))
+    bad("material.viscosity = " + num(mat.viscosity) + " kg/s: overdamps the contact of two B spheres (" + nb +
+        "): must be below 2 sqrt(k m_BB) = " + num(2.0 * std::sqrt(mat.stiffness * mij)) + " kg/s");
+  const auto& p = c.protocol;
+  if (!(p.nu_init < p.nu_0))
+    bad("protocol.nu_0 = " + num(p.nu_0) + ": must be above protocol.nu_init = " + num(p.nu_init));
+  if (!(p.nu_0 < p.nu_max))
+    bad("protocol.nu_0 = " + num(p.nu_0) + ": must be below protocol.nu_max = " + num(p.nu_max));
+  for (double nu : p.nu_states)
+    if (!(nu > p.nu_0 && nu <= p.nu_max))
+      bad("protocol.nu_states: entry " + num(nu) + ": every state must lie in (nu_0, nu_max] = (" + num(p.nu_0) +
+          ", " + num(p.nu_max) + "]");
+}
+
+/// Puts the origin into a validation message: "config: FILE: key = ...".
+[[noreturn]] void rethrow_with_origin(const std::invalid_argument& e, const std::string& origin) {
+  std::string m = e.what();
+  const std::string prefix = "config: ";
+  if (origin != "config" && m.compare(0, prefix.size(), prefix) == 0) m.insert(prefix.size(), origin + ": ");
+  throw std::invalid_argument(m);
+}
 
 }  // namespace
 
-RunConfig parse_config(const std::string& text, const std::string& origin) {
+const std::vector<ConfigKey>& config_keys() {
+  static const std::vector<ConfigKey> keys = make_keys();
+  return keys;
+}
+
+const char* ConfigKey::type_name() const {
+  switch (type) {
+    case Type::integer: return "integer";
+    case Type::number: return "number";
+    case Type::string: return "string";
+    case Type::boolean: return "boolean";
+    case Type::numbers: return "numbers";
+    case Type::integers: return "integers";
+  }
+  return "?";
+}
+
+std::string ConfigKey::range_text() const {
+  switch (type) {
+    case Type::integer:
+    case Type::integers: return "[" + std::to_string(ilo) + ", " + std::to_string(ihi) + "]";
+    case Type::number:
+    case Type::numbers: return (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+    case Type::string: {
+      std::string s;
+      for (std::size_t i = 0; i < choices.size(); ++i)
+        s += (i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ") + ("\"" + choices[i] + "\"");
+      return s;
+    }
+    case Type::boolean: return "true or false";
+  }
+  return "";
+}
+
+std::string ConfigKey::value_text(const RunConfig& c) const {
+  auto& rc = const_cast<RunConfig&>(c);
+  std::ostringstream os;
+  auto one = [&](const auto& x) {
+    using T = std::decay_t<decltype(x)>;
+    if constexpr (std::is_same_v<T, double>) os << toml::value<double>(x);
+    else if constexpr (std::is_same_v<T, bool>) os << toml::value<bool>(x);
+    else if constexpr (std::is_same_v<T, std::string>) os << quoted(x);
+    else if constexpr (std::is_same_v<T, int>) os << toml::value<std::int64_t>(x);
+    else os << std::to_string(x);  // uint64: every valid one is a TOML integer, an invalid one is shown
+  };
+  std::visit(
+      [&](auto f) {
+        const auto& v = f(rc);
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<int>> ||
+                      std::is_same_v<T, std::vector<std::uint64_t>>) {
+          os << '[';
+          for (std::size_t i = 0; i < v.size(); ++i) {
+            if (i) os << ", ";
+            one(v[i]);
+          }
+          os << ']';
+        } else {
+          one(v);
+        }
+      },
+      field);
+  return os.str();
+}
+
+RunConfig parse_config(const std::string& text, const std::string& origin, Check check) {
   toml::table root;
   try {
     root = toml::parse(text, origin);
@@ -100,160 +464,117 @@ RunConfig parse_config(const std::string& text, const std::string& origin) {
     os << "config: " << origin << ":" << e.source().begin.line << ": " << e.description();
     throw std::invalid_argument(os.str());
   }
-  static const std::set<std::string> sections{"mixture", "material", "protocol", "sweep"};
-  for (auto& [k, _] : root)
-    if (!sections.count(std::string(k.str())))
-      bad(std::string(k.str()), "unknown section or key (expected [mixture], [material], [protocol], [sweep])");
+  const std::string where = origin == "config" ? "" : origin;
+  auto at = [&](const toml::node& n) {
+    const auto line = n.source().begin.line;
+    return where + (line ? (where.empty() ? "line " : ":") + std::to_string(line) : std::string()) + ": ";
+  };
   RunConfig c;
   c.source_text = text;
-  {
-    Reader r(root, "mixture");
-    r.integer("n_a", c.mixture.n_a);
-    r.integer("n_b", c.mixture.n_b);
-    r.number("phi", c.mixture.phi);
-    r.number("r_a", c.mixture.r_a);
-    r.integer("seed", c.mixture.seed);
-    r.finish();
+  for (auto& [name, node] : root) {
+    bool known = false;
+    for (const char* s : kSections) known = known || name.str() == s;
+    if (!known)
+      bad(at(node) + std::string(name.str()) +
+          ": unknown section or key (expected [mixture], [material], [protocol], [sweep])");
+    if (!node.is_table()) bad(at(node) + std::string(name.str()) + ": must be a table [" + std::string(name.str()) + "]");
   }
-  {
-    Reader r(root, "material");
-    r.number("density", c.material.density);
-    r.number("stiffness", c.material.stiffness);
-    r.number("viscosity", c.material.viscosity);
-    r.number("background_viscosity", c.material.background_viscosity);
-    r.finish();
+  const auto& keys = config_keys();
+  for (const char* s : kSections) {
+    const toml::table* tbl = root[s].as_table();
+    if (!tbl) continue;
+    if (std::string(s) == "sweep") c.has_sweep_section = true;
+    for (auto& [name, node] : *tbl) {
+      const ConfigKey* key = nullptr;
+      for (const auto& k : keys)
+        if (s == std::string(k.section) && name.str() == k.name) key = &k;
+      if (!key) bad(at(node) + s + "." + std::string(name.str()) + ": unknown key (granmix config --list shows them)");
+      try {
+        read_key(*key, node, c);
+      } catch (const std::invalid_argument& e) {
+        std::string m = e.what();
+        m.insert(std::strlen("config: "), at(node));
+        throw std::invalid_argument(m);
+      }
+    }
   }
-  {
-    auto& p = c.protocol;
-    Reader r(root, "protocol");
-    r.number("nu_init", p.nu_init);
-    r.number("nu_0", p.nu_0);
-    r.number("nu_max", p.nu_max);
-    r.list("nu_states", p.nu_states);
-    r.number("strain_rate_tc", p.strain_rate_tc);
-    r.number("prep_rate_tc", p.prep_rate_tc);
-    r.number("randomize_tc", p.randomize_tc);
-    r.number("gas_speed", p.gas_speed);
-    r.string("relax_method", p.relax_method);
-    r.number("relax_ke_ratio", p.relax_ke_ratio);
-    r.number("relax_force_tol", p.relax_force_tol);
-    r.number("relax_max_tc", p.relax_max_tc);
-    r.number("relax_prep_tc", p.relax_prep_tc);
-    r.number("dnu", p.dnu);
-    r.number("mass_scaling", p.mass_scaling);
-    r.number("dt_fraction", p.dt_fraction);
-    r.string("detector", p.detector);
-    r.number("skin", p.skin);
-    r.number("pv_every_tc", p.pv_every_tc);
-    r.boolean("remove_fines_state", p.remove_fines_state);
-    r.string("bulk_modulus", p.bulk_modulus);
-    r.boolean("bulk_modulus_crosscheck", p.bulk_modulus_crosscheck);
-    r.boolean("accept_polished", p.accept_polished);
-    r.finish();
+  try {
+    switch (check) {
+      case Check::keys: validate_keys(c); break;
+      case Check::run: validate_run(c); break;
+      case Check::sweep: validate_sweep(c); break;
+    }
+  } catch (const std::invalid_argument& e) {
+    rethrow_with_origin(e, origin);
   }
-  {
-    Reader r(root, "sweep");
-    r.list("n_b", c.sweep.n_b);
-    r.list("seeds", c.sweep.seeds);
-    r.integer("jobs", c.sweep.jobs);
-    r.string("order", c.sweep.order);
-    r.finish();
-  }
-  validate(c);
   return c;
 }
 
-RunConfig load_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument("config: cannot read " + path);
+RunConfig load_config(const std::string& path, Check check) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) bad(path + ": no such file");
+  if (fs::is_directory(st)) bad(path + " is a directory, not a configuration file");
+  if (!fs::is_regular_file(st)) bad(path + " is not a regular file");
+  // a configuration is a few kB: refuse to read a large file whole
+  constexpr std::uintmax_t kMaxBytes = 16u << 20;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) bad(path + ": cannot read its size: " + ec.message());
+  if (size > kMaxBytes)
+    bad(path + " is " + std::to_string(size) + " bytes: too large for a configuration file (at most " +
+        std::to_string(kMaxBytes) + ")");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) bad("cannot read " + path + ": " + std::strerror(errno));
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  if (in.bad()) bad("cannot read " + path + ": " + std::strerror(errno));
+  return parse_config(ss.str(), path, check);
 }
 
-void validate(const RunConfig& c) {
-  const auto& m = c.mixture;
-  if (m.n_a < 1) bad("mixture.n_a", "must be >= 1");
-  if (m.n_b < 1) bad("mixture.n_b", "must be >= 1 (N_B = phi N_A gives the monodisperse reference)");
-  if (!(m.phi > 0 && m.phi < 1)) bad("mixture.phi", "must be in (0, 1)");
-  if (!(m.r_a > 0)) bad("mixture.r_a", "must be > 0");
-  if (m.size_ratio() > 1.0 + 1e-12)
-    bad("mixture.n_b", "gives r_B/r_A = " + std::to_string(m.size_ratio()) + " > 1 (need n_b >= phi n_a)");
-  try {
-    c.material.validate();
-  } catch (const std::exception& e) {
-    bad("material", e.what());
+void validate_keys(const RunConfig& c) {
+  for (const auto& k : config_keys()) check_key(k, c);
+}
+
+void validate_run(const RunConfig& c) {
+  validate_keys(c);
+  validate_relations(c, "mixture.n_b");
+}
+
+void validate_sweep(const RunConfig& c) {
+  validate_keys(c);
+  if (!c.has_sweep_section)
+    bad("[sweep]: missing: granmix sweep needs a [sweep] table with the grid, e.g. n_b = [50, 400] (an empty grid "
+        "would run the paper's)");
+  // every run of the grid as the sweep writes it (sweep.cpp: mixture.n_b and seed replaced)
+  RunConfig run = c;
+  run.mixture.seed = c.sweep.seeds.front();
+  for (int nb : c.sweep.n_b) {
+    run.mixture.n_b = nb;
+    validate_relations(run, "sweep.n_b");
   }
-  const auto& p = c.protocol;
-  if (!(p.nu_init > 0 && p.nu_init < 0.5)) bad("protocol.nu_init", "must be in (0, 0.5) for random insertion");
-  if (!(p.nu_0 > p.nu_init && p.nu_0 < p.nu_max)) bad("protocol.nu_0", "must lie between nu_init and nu_max");
-  if (!(p.nu_max < 0.95)) bad("protocol.nu_max", "must be < 0.95");
-  if (p.nu_states.empty()) bad("protocol.nu_states", "must not be empty");
-  for (double nu : p.nu_states)
-    if (!(nu > p.nu_0 && nu <= p.nu_max + 1e-12))
-      bad("protocol.nu_states", "every state must lie in (nu_0, nu_max] = (" + std::to_string(p.nu_0) + ", " +
-                                    std::to_string(p.nu_max) + "]");
-  if (!(p.strain_rate_tc > 0 && p.strain_rate_tc < 0.1)) bad("protocol.strain_rate_tc", "must be in (0, 0.1)");
-  if (!(p.prep_rate_tc > 0 && p.prep_rate_tc < 0.1)) bad("protocol.prep_rate_tc", "must be in (0, 0.1)");
-  if (!(p.randomize_tc >= 0)) bad("protocol.randomize_tc", "must be >= 0");
-  if (!(p.gas_speed >= 0)) bad("protocol.gas_speed", "must be >= 0");
-  if (p.relax_method != "damped" && p.relax_method != "fire")
-    bad("protocol.relax_method", "must be \"damped\" or \"fire\"");
-  if (!(p.relax_ke_ratio > 0)) bad("protocol.relax_ke_ratio", "must be > 0");
-  if (!(p.relax_force_tol > 0)) bad("protocol.relax_force_tol", "must be > 0");
-  if (!(p.relax_max_tc > 0)) bad("protocol.relax_max_tc", "must be > 0");
-  if (!(p.relax_prep_tc >= 0)) bad("protocol.relax_prep_tc", "must be >= 0");
-  if (!(p.dnu > 0 && p.dnu < 0.01)) bad("protocol.dnu", "must be in (0, 0.01)");
-  if (!(p.mass_scaling >= 1)) bad("protocol.mass_scaling", "must be >= 1 (1 = off)");
-  if (!(p.dt_fraction > 0 && p.dt_fraction <= 0.2)) bad("protocol.dt_fraction", "must be in (0, 0.2]");
-  if (p.detector != "hgrid" && p.detector != "cells" && p.detector != "hgrid-topdown" && p.detector != "brute")
-    bad("protocol.detector", "must be hgrid, cells, hgrid-topdown or brute");
-  if (!(p.skin >= 0 && p.skin <= 5)) bad("protocol.skin", "must be in [0, 5]");
-  if (!(p.pv_every_tc > 0)) bad("protocol.pv_every_tc", "must be > 0");
-  if (p.bulk_modulus != "linear" && p.bulk_modulus != "perturbation")
-    bad("protocol.bulk_modulus", "must be \"linear\" or \"perturbation\"");
-  if (c.sweep.n_b.empty()) bad("sweep.n_b", "must not be empty");
-  for (int nb : c.sweep.n_b)
-    if (nb < 1 || std::cbrt(m.phi * m.n_a / nb) > 1.0 + 1e-12)
-      bad("sweep.n_b", "entry " + std::to_string(nb) + " gives r_B/r_A > 1 (need n_b >= phi n_a)");
-  if (c.sweep.seeds.empty()) bad("sweep.seeds", "must not be empty");
-  if (c.sweep.jobs < 1) bad("sweep.jobs", "must be >= 1");
-  if (c.sweep.order != "longest-first" && c.sweep.order != "shortest-first")
-    bad("sweep.order", "must be \"longest-first\" or \"shortest-first\"");
 }
 
 std::string to_toml(const RunConfig& c) {
-  std::ostringstream o;
-  o.precision(17);
-  auto list = [&](const auto& v) {
-    o << '[';
-    for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
-    o << "]\n";
-  };
-  const auto& m = c.mixture;
-  o << "[mixture]\nn_a = " << m.n_a << "\nn_b = " << m.n_b << "\nphi = " << m.phi << "\nr_a = " << m.r_a
-    << "\nseed = " << m.seed << "\n\n";
-  const auto& t = c.material;
-  o << "[material]\ndensity = " << t.density << "\nstiffness = " << t.stiffness << "\nviscosity = " << t.viscosity
-    << "\nbackground_viscosity = " << t.background_viscosity << "\n\n";
-  const auto& p = c.protocol;
-  o << "[protocol]\nnu_init = " << p.nu_init << "\nnu_0 = " << p.nu_0 << "\nnu_max = " << p.nu_max << "\nnu_states = ";
-  list(p.nu_states);
-  o << "strain_rate_tc = " << p.strain_rate_tc << "\nprep_rate_tc = " << p.prep_rate_tc
-    << "\nrandomize_tc = " << p.randomize_tc << "\ngas_speed = " << p.gas_speed << "\nrelax_method = \""
-    << p.relax_method << "\"\nrelax_ke_ratio = " << p.relax_ke_ratio << "\nrelax_force_tol = " << p.relax_force_tol
-    << "\nrelax_max_tc = " << p.relax_max_tc << "\nrelax_prep_tc = " << p.relax_prep_tc << "\ndnu = " << p.dnu
-    << "\nmass_scaling = " << p.mass_scaling << "\ndt_fraction = " << p.dt_fraction << "\ndetector = \""
-    << p.detector << "\"\nskin = " << p.skin << "\npv_every_tc = " << p.pv_every_tc
-    << "\nremove_fines_state = " << (p.remove_fines_state ? "true" : "false") << "\nbulk_modulus = \""
-    << p.bulk_modulus << "\"\nbulk_modulus_crosscheck = " << (p.bulk_modulus_crosscheck ? "true" : "false")
-    << "\naccept_polished = " << (p.accept_polished ? "true" : "false") << "\n\n";
-  o << "[sweep]\nn_b = ";
-  list(c.sweep.n_b);
-  o << "seeds = ";
-  list(c.sweep.seeds);
-  o << "jobs = " << c.sweep.jobs << "\norder = \"" << c.sweep.order << "\"\n";
-  return o.str();
+  std::string o;
+  const char* section = nullptr;
+  for (const auto& k : config_keys()) {
+    if (!section || std::strcmp(section, k.section) != 0) {
+      o += std::string(section ? "\n" : "") + "[" + k.section + "]\n";
+      section = k.section;
+    }
+    o += std::string(k.name) + " = " + k.value_text(c) + "\n";
+  }
+  return o;
+}
+
+std::vector<std::string> differing_keys(const RunConfig& a, const RunConfig& b, bool with_sweep) {
+  std::vector<std::string> d;
+  for (const auto& k : config_keys()) {
+    if (!with_sweep && std::string(k.section) == "sweep") continue;
+    if (k.value_text(a) != k.value_text(b)) d.push_back(k.full_name());
+  }
+  return d;
 }
 
 }  // namespace granmix

@@ -5,9 +5,9 @@
 using namespace granmix;
 
 namespace {
-std::string error_of(const std::string& toml) {
+std::string error_of(const std::string& toml, Check check = Check::run) {
   try {
-    parse_config(toml);
+    parse_config(toml, "config", check);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -77,7 +77,8 @@ TEST(Config, BadValuesAreNamed) {
   EXPECT_NE(error_of("[protocol]\nnu_states = [0.9]\n").find("protocol.nu_states"), std::string::npos);
   EXPECT_NE(error_of("[protocol]\nrelax_method = \"newton\"\n").find("protocol.relax_method"), std::string::npos);
   EXPECT_NE(error_of("[protocol]\nmass_scaling = 0.5\n").find("protocol.mass_scaling"), std::string::npos);
-  EXPECT_NE(error_of("[sweep]\nn_b = [1]\n").find("sweep.n_b"), std::string::npos);
+  // the grid against the mixture: what `sweep` checks (`run` does not use [sweep])
+  EXPECT_NE(error_of("[sweep]\nn_b = [1]\n", Check::sweep).find("sweep.n_b"), std::string::npos);
   EXPECT_NE(error_of("[mixture\n").find("config"), std::string::npos);  // TOML syntax error
 }
 
