@@ -7,6 +7,7 @@
 
 #include "command.hpp"
 #include "granmix/config.hpp"
+#include "granmix/mixture.hpp"
 #include "granmix/run.hpp"
 #ifdef GRANMIX_HAVE_SUNDIALS
 #include "granmix/equilibrium.hpp"
@@ -68,7 +69,9 @@ Register reg_run("run", "The paper's protocol for one mixture (resumes an interr
     RunOptions ro;
     ro.progress = !o->quiet;
     plug_certificate(ro);
-    finish(run_protocol(load_config(o->cfg), o->out, ro), o->out);
+    const RunConfig cfg = load_config(o->cfg, Check::run);
+    check_memory(cfg, Check::run);
+    finish(run_protocol(cfg, o->out, ro), o->out);
   };
 }, 40);
 
@@ -81,7 +84,9 @@ Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep
     RunOptions ro;
     ro.progress = !o->quiet;
     ro.combine_only = *combine;
-    run_sweep(load_config(o->cfg), o->out, self_exe(), ro);
+    const RunConfig cfg = load_config(o->cfg, Check::sweep);
+    if (!ro.combine_only) check_memory(cfg, Check::sweep);
+    run_sweep(cfg, o->out, self_exe(), ro);
     finish(read_rows_csv((std::filesystem::path(o->out) / "states.csv").string()), o->out);
   };
 }, 41);

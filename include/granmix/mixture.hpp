@@ -1,5 +1,8 @@
 // Mixture generation: N_A coarse and N_B fine spheres in a cubic periodic box (paper section 2).
 #pragma once
+#include <cstdint>
+#include <string>
+
 #include "granmix/config.hpp"
 #include "granmix/snapshot.hpp"
 
@@ -12,5 +15,26 @@ Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_
 
 /// Total solid volume of the mixture (m^3); the same for every N_B (paper section 2).
 double solid_volume(const MixtureConfig& m);
+
+/// Upper bound on the peak resident memory of one `granmix run` of this mixture, in bytes:
+/// kRunBaseBytes + kRunBytesPerParticle (n_a + n_b), above the peak RSS measured over
+/// N = 1e3 - 2e5 at r_B/r_A = 1 - 0.13 (docs/performance.md). A run whose linear-response
+/// solve falls back to the LDLT factorisation can need more.
+std::uint64_t estimated_run_bytes(const MixtureConfig& m);
+inline constexpr std::uint64_t kRunBaseBytes = 64ull << 20;
+inline constexpr std::uint64_t kRunBytesPerParticle = 4096;
+
+/// What a process may use: the machine's physical memory, or the address-space limit
+/// (ulimit -v) when lower.
+struct MemoryLimit {
+  std::uint64_t bytes;
+  std::string what;  ///< "physical memory" or "the address-space limit (ulimit -v)"
+};
+MemoryLimit available_memory();
+
+/// Refuses, before anything is allocated, what cannot fit in `limit`: one run (check =
+/// Check::run), or the sweep.jobs largest runs of the grid at once (Check::sweep).
+/// Throws std::invalid_argument naming the estimate and the limit.
+void check_memory(const RunConfig& c, Check check, const MemoryLimit& limit = available_memory());
 
 }  // namespace granmix

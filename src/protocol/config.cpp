@@ -12,13 +12,6 @@
 #include <stdexcept>
 #include <system_error>
 
-// toml++ writes doubles with 17 significant digits (phi = 0.050000000000000003) unless it may
-// use <charconv>, which it turns off for every GCC and Clang; libstdc++ >= 11 has the
-// floating-point to_chars/from_chars, whose shortest form reads back to the same bits.
-// Only this file includes toml++, so the setting is the same for the whole program.
-#if defined(__cpp_lib_to_chars) && __cpp_lib_to_chars >= 201611L && !defined(TOML_FLOAT_CHARCONV)
-#define TOML_FLOAT_CHARCONV 1
-#endif
 #include <toml++/toml.h>
 
 namespace granmix {
@@ -37,6 +30,23 @@ std::string num(double x) {
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof buf, x);
   return std::string(buf, r.ptr);
+}
+
+/// A derived quantity in a message, to 4 significant digits.
+std::string approx(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", x);
+  return buf;
+}
+
+/// The same as a TOML float ("0.0", "5e+08", "0.05", "inf"). Not toml++'s writer: the shared
+/// libtomlplusplus of Debian is built without <charconv> floats and writes 17 significant
+/// digits (phi = 0.050000000000000003); the shortest form reads back to the same bits.
+std::string toml_float(double x) {
+  if (std::isnan(x)) return "nan";
+  std::string s = num(x);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // "n": inf
+  return s;
 }
 
 /// A TOML basic string ("..."): toml++'s default would write 'literal' strings.
@@ -360,15 +370,15 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
         ": must be at most " + std::to_string(kMaxParticles) + " particles");
   const double ratio = m.size_ratio();
   if (ratio > 1.0 + 1e-12)
-    bad(nb + ": gives r_B/r_A = (phi n_a / n_b)^(1/3) = " + num(ratio) + " > 1 (needs n_b >= phi n_a = " +
-        num(m.phi * m.n_a) + ")");
+    bad(nb + ": gives r_B/r_A = (phi n_a / n_b)^(1/3) = " + approx(ratio) + " > 1 (needs n_b >= phi n_a = " +
+        approx(m.phi * m.n_a) + ")");
   // every pair underdamped, else t_c (the unit of every duration) is undefined
   const Material& mat = c.material;
   const double mb = mat.mass(m.r_a * ratio);
   const double mij = Material::reduced_mass(mb, mb);  // the lightest pair, the first to overdamp
   if (!(mat.viscosity * mat.viscosity < 4.0 * mat.stiffness * mij))
     bad("material.viscosity = " + num(mat.viscosity) + " kg/s: overdamps the contact of two B spheres (" + nb +
-        "): must be below 2 sqrt(k m_BB) = " + num(2.0 * std::sqrt(mat.stiffness * mij)) + " kg/s");
+        "): must be below 2 sqrt(k m_BB) = " + approx(2.0 * std::sqrt(mat.stiffness * mij)) + " kg/s");
   const auto& p = c.protocol;
   if (!(p.nu_init < p.nu_0))
     bad("protocol.nu_0 = " + num(p.nu_0) + ": must be above protocol.nu_init = " + num(p.nu_init));
@@ -429,7 +439,7 @@ std::string ConfigKey::value_text(const RunConfig& c) const {
   std::ostringstream os;
   auto one = [&](const auto& x) {
     using T = std::decay_t<decltype(x)>;
-    if constexpr (std::is_same_v<T, double>) os << toml::value<double>(x);
+    if constexpr (std::is_same_v<T, double>) os << toml_float(x);
     else if constexpr (std::is_same_v<T, bool>) os << toml::value<bool>(x);
     else if constexpr (std::is_same_v<T, std::string>) os << quoted(x);
     else if constexpr (std::is_same_v<T, int>) os << toml::value<std::int64_t>(x);

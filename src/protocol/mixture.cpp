@@ -1,7 +1,12 @@
 #include "granmix/mixture.hpp"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -12,6 +17,55 @@ namespace granmix {
 double solid_volume(const MixtureConfig& m) {
   const double rb = m.r_a * m.size_ratio();
   return 4.0 / 3.0 * std::numbers::pi * (m.n_a * std::pow(m.r_a, 3) + m.n_b * std::pow(rb, 3));
+}
+
+std::uint64_t estimated_run_bytes(const MixtureConfig& m) {
+  return kRunBaseBytes + kRunBytesPerParticle * (std::uint64_t(std::max(m.n_a, 0)) + std::uint64_t(std::max(m.n_b, 0)));
+}
+
+MemoryLimit available_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  MemoryLimit m{pages > 0 && page > 0 ? std::uint64_t(pages) * std::uint64_t(page) : UINT64_MAX, "physical memory"};
+  rlimit lim{};
+  if (::getrlimit(RLIMIT_AS, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY && std::uint64_t(lim.rlim_cur) < m.bytes)
+    m = {std::uint64_t(lim.rlim_cur), "the address-space limit (ulimit -v)"};
+  return m;
+}
+
+namespace {
+std::string gb(std::uint64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f GB", double(bytes) / 1e9);
+  return buf;
+}
+}  // namespace
+
+void check_memory(const RunConfig& c, Check check, const MemoryLimit& limit) {
+  const std::uint64_t available = limit.bytes;
+  if (check != Check::sweep) {
+    const std::uint64_t need = estimated_run_bytes(c.mixture);
+    if (need > available)
+      throw std::invalid_argument("config: mixture.n_a + mixture.n_b = " +
+                                  std::to_string(std::int64_t(c.mixture.n_a) + c.mixture.n_b) + " particles need about " +
+                                  gb(need) + " of memory, more than the " + gb(available) + " of " + limit.what);
+    return;
+  }
+  // the sweep runs its jobs at once: the largest of them may run together
+  std::vector<std::uint64_t> need;
+  for (int nb : c.sweep.n_b) {
+    MixtureConfig m = c.mixture;
+    m.n_b = nb;
+    need.push_back(estimated_run_bytes(m));
+  }
+  std::sort(need.begin(), need.end(), std::greater<>());
+  const std::size_t together = std::min<std::size_t>(need.size(), std::size_t(std::max(c.sweep.jobs, 1)));
+  std::uint64_t sum = 0;
+  for (std::size_t i = 0; i < together; ++i) sum += need[i];
+  if (sum > available)
+    throw std::invalid_argument("config: sweep: the " + std::to_string(together) +
+                                " largest runs of the grid at once (sweep.jobs = " + std::to_string(c.sweep.jobs) +
+                                ") need about " + gb(sum) + " of memory, more than the " + gb(available) + " of " +
+                                limit.what + ": lower sweep.jobs or the largest sweep.n_b");
 }
 
 Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_init, double speed) {
