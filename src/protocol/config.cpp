@@ -390,6 +390,64 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
           ", " + num(p.nu_max) + "]");
 }
 
+/// The text toml++ is given: non-ASCII bytes in comments become spaces, elsewhere they are an
+/// error. toml++ 3.3 (Debian's) reaches __builtin_unreachable, undefined behaviour, on some
+/// non-ASCII code points where it looks for whitespace (marzer/tomlplusplus#190, found again by
+/// fuzz/fuzz_config.cpp); no key or value of a configuration needs one. A small lexer tells
+/// comments from strings ("...", '...', """...""", '''...''').
+std::string ascii_for_toml(const std::string& text, const std::string& origin) {
+  std::string out = text;
+  if (out.compare(0, 3, "\xEF\xBB\xBF") == 0) out.replace(0, 3, "   ");  // a UTF-8 byte-order mark
+  enum class S { plain, comment, basic, literal, ml_basic, ml_literal } st = S::plain;
+  std::size_t line = 1;
+  auto starts = [&](std::size_t i, const char* p) { return text.compare(i, std::strlen(p), p) == 0; };
+  // a backslash skips the next character unless it is a newline or not ASCII (checked next)
+  auto escapes_ascii = [&](std::size_t i) {
+    return i + 1 < text.size() && text[i + 1] != '\n' && static_cast<unsigned char>(text[i + 1]) < 0x80;
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char ch = out[i];
+    if (ch == '\n') {
+      ++line;
+      if (st != S::ml_basic && st != S::ml_literal) st = S::plain;  // a one-line string ends (badly) here
+      continue;
+    }
+    if (static_cast<unsigned char>(ch) >= 0x80) {
+      if (st == S::comment) {
+        out[i] = ' ';
+        continue;
+      }
+      bad((origin == "config" ? "line " : origin + ":") + std::to_string(line) +
+          ": a non-ASCII character outside a comment (keys and values of a configuration are ASCII)");
+    }
+    switch (st) {
+      case S::plain:
+        if (ch == '#') st = S::comment;
+        else if (starts(i, "\"\"\"")) st = S::ml_basic, i += 2;
+        else if (starts(i, "'''")) st = S::ml_literal, i += 2;
+        else if (ch == '"') st = S::basic;
+        else if (ch == '\'') st = S::literal;
+        break;
+      case S::comment: break;
+      case S::basic:
+        if (ch == '\\' && escapes_ascii(i)) ++i;  // the escaped character
+        else if (ch == '"') st = S::plain;
+        break;
+      case S::literal:
+        if (ch == '\'') st = S::plain;
+        break;
+      case S::ml_basic:
+        if (ch == '\\' && escapes_ascii(i)) ++i;
+        else if (starts(i, "\"\"\"")) st = S::plain, i += 2;
+        break;
+      case S::ml_literal:
+        if (starts(i, "'''")) st = S::plain, i += 2;
+        break;
+    }
+  }
+  return out;
+}
+
 /// Puts the origin into a validation message: "config: FILE: key = ...".
 [[noreturn]] void rethrow_with_origin(const std::invalid_argument& e, const std::string& origin) {
   std::string m = e.what();
@@ -468,7 +526,7 @@ std::string ConfigKey::value_text(const RunConfig& c) const {
 RunConfig parse_config(const std::string& text, const std::string& origin, Check check) {
   toml::table root;
   try {
-    root = toml::parse(text, origin);
+    root = toml::parse(ascii_for_toml(text, origin), origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << "config: " << origin << ":" << e.source().begin.line << ": " << e.description();

@@ -1,0 +1,47 @@
+// What toml++ is given: only ASCII. toml++ 3.3 (Debian's) reaches __builtin_unreachable, that
+// is undefined behaviour, on some non-ASCII code points where it looks for whitespace
+// (marzer/tomlplusplus#190; found by fuzz/fuzz_config.cpp). Comments may hold any text.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "granmix/config.hpp"
+
+using namespace granmix;
+
+namespace {
+std::string error_of(const std::string& toml) {
+  try {
+    parse_config(toml, "u.toml");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(ConfigText, NonAsciiOutsideCommentsIsAnErrorNamingTheLine) {
+  // the fuzzer's input: U+0162 in an array
+  std::string e = error_of("[sweep]\nn_b = [400, 400, 1.5, \"x\", [\xc5\xa2]]\n");
+  EXPECT_NE(e.find("u.toml:2: a non-ASCII character outside a comment"), std::string::npos) << e;
+  // toml++'s own report: U+00A7 after a line-ending backslash in a multi-line string
+  e = error_of("[protocol]\ndetector = \"\"\"\\\n\xc2\xa7\"\"\"\n");
+  EXPECT_NE(e.find("u.toml:3: a non-ASCII character outside a comment"), std::string::npos) << e;
+  e = error_of("[protocol]\ndetector = 'h\xc3\xa9grid'\n");
+  EXPECT_NE(e.find("u.toml:2: a non-ASCII"), std::string::npos) << e;
+  e = error_of("[mixture]\nn_a\xc2\xa0= 5\n");  // a no-break space
+  EXPECT_NE(e.find("u.toml:2: a non-ASCII"), std::string::npos) << e;
+}
+
+TEST(ConfigText, CommentsMayHoldAnyTextAndAByteOrderMarkIsSkipped) {
+  const RunConfig c = parse_config(
+      "\xEF\xBB\xBF# r_B/r_A \xe2\x89\x88 0.13, grains of 3 \xc2\xb5m\n[mixture]\nn_a = 500 # N_A \xe2\x80\x94 coarse\n"
+      "[protocol]\ndetector = \"cells\" # \"quoted\" \xc3\xa9\n");
+  EXPECT_EQ(c.mixture.n_a, 500);
+  EXPECT_EQ(c.protocol.detector, "cells");
+  // a '#' inside a string is not a comment
+  EXPECT_NE(error_of("[protocol]\ndetector = \"#\xc3\xa9\"\n").find("non-ASCII"), std::string::npos);
+  EXPECT_NE(error_of("[protocol]\ndetector = '''#\n\xc3\xa9'''\n").find("u.toml:3: a non-ASCII"), std::string::npos);
+  // the source text is kept as given
+  EXPECT_EQ(parse_config("# \xc2\xb5\n").source_text, "# \xc2\xb5\n");
+}
