@@ -391,7 +391,7 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
 }
 
 /// The text toml++ is given: non-ASCII bytes in comments become spaces, elsewhere they are an
-/// error. toml++ 3.3 (Debian's) reaches __builtin_unreachable, undefined behaviour, on some
+/// error, and so is a control character. toml++ 3.3 (Debian's) reaches __builtin_unreachable, undefined behaviour, on some
 /// non-ASCII code points where it looks for whitespace (marzer/tomlplusplus#190, found again by
 /// fuzz/fuzz_config.cpp); no key or value of a configuration needs one. A small lexer tells
 /// comments from strings ("...", '...', """...""", '''...''').
@@ -412,7 +412,15 @@ std::string ascii_for_toml(const std::string& text, const std::string& origin) {
       if (st != S::ml_basic && st != S::ml_literal) st = S::plain;  // a one-line string ends (badly) here
       continue;
     }
-    if (static_cast<unsigned char>(ch) >= 0x80) {
+    const auto u = static_cast<unsigned char>(ch);
+    if ((u < 0x20 && ch != '\t' && ch != '\r') || u == 0x7F) {
+      // TOML allows none anywhere, and toml++ 3.3 assumes (TOML_ASSUME) there is none after '['
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", unsigned(u));
+      bad((origin == "config" ? "line " : origin + ":") + std::to_string(line) + ": control character " + hex +
+          " (TOML allows only tab, newline and carriage return)");
+    }
+    if (u >= 0x80) {
       if (st == S::comment) {
         out[i] = ' ';
         continue;

@@ -45,3 +45,13 @@ TEST(ConfigText, CommentsMayHoldAnyTextAndAByteOrderMarkIsSkipped) {
   // the source text is kept as given
   EXPECT_EQ(parse_config("# \xc2\xb5\n").source_text, "# \xc2\xb5\n");
 }
+
+TEST(ConfigText, ControlCharactersAreAnErrorNamingTheLine) {
+  // the fuzzer's input: toml++ 3.3 assumes (TOML_ASSUME, undefined behaviour when false) that a
+  // table header holds no control character
+  std::string e = error_of(std::string("[mixture]\n[\x04\x04m\x04tixure# T\n"));
+  EXPECT_NE(e.find("u.toml:2: control character 0x04"), std::string::npos) << e;
+  e = error_of(std::string("[mixture]\nn_a = 5 # a\0b\n", 22));
+  EXPECT_NE(e.find("u.toml:2: control character 0x00"), std::string::npos) << e;
+  EXPECT_NO_THROW(parse_config("[mixture]\r\n\tn_a = 500\r\n"));
+}
