@@ -2,9 +2,10 @@
 // configuration error) is the expected outcome of bad input; a crash, a hang, undefined
 // behaviour, another exception or an allocation beyond the limit is a finding. An accepted
 // configuration must read back from its canonical TOML to the same values.
-// toml++ compiled in (header-only), so that the sanitizers see its code too:
+// toml++ compiled in (header-only), so that the sanitizers see its code too, with its internal
+// asserts off as in the release library (they fire on input its parser then reports as an error):
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-//     -Iinclude fuzz/fuzz_config.cpp src/protocol/config.cpp -o fuzz_config
+//     '-DTOML_ASSERT(x)=((void)0)' -Iinclude fuzz/fuzz_config.cpp src/protocol/config.cpp -o fuzz_config
 //   ./fuzz_config -runs=1000000 -rss_limit_mb=1024 -malloc_limit_mb=1024 fuzz/corpus/config
 #include <cstddef>
 #include <cstdint>

@@ -414,7 +414,7 @@ std::string ascii_for_toml(const std::string& text, const std::string& origin) {
     }
     const auto u = static_cast<unsigned char>(ch);
     if ((u < 0x20 && ch != '\t' && ch != '\r') || u == 0x7F) {
-      // TOML allows none anywhere, and toml++ 3.3 assumes (TOML_ASSUME) there is none after '['
+      // TOML allows none anywhere (and toml++ 3.3 asserts there is none after '[' in a debug build)
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02X", unsigned(u));
       bad((origin == "config" ? "line " : origin + ":") + std::to_string(line) + ": control character " + hex +

@@ -47,8 +47,8 @@ TEST(ConfigText, CommentsMayHoldAnyTextAndAByteOrderMarkIsSkipped) {
 }
 
 TEST(ConfigText, ControlCharactersAreAnErrorNamingTheLine) {
-  // the fuzzer's input: toml++ 3.3 assumes (TOML_ASSUME, undefined behaviour when false) that a
-  // table header holds no control character
+  // TOML allows none (the fuzzer's input: toml++ 3.3 asserts in a debug build that a table
+  // header holds none)
   std::string e = error_of(std::string("[mixture]\n[\x04\x04m\x04tixure# T\n"));
   EXPECT_NE(e.find("u.toml:2: control character 0x04"), std::string::npos) << e;
   e = error_of(std::string("[mixture]\nn_a = 5 # a\0b\n", 22));
