@@ -1,8 +1,10 @@
 // Material parameters of the linear spring-dashpot model (spec.md "System").
 #pragma once
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 namespace granmix {
 
@@ -29,12 +31,20 @@ struct Material {
   /// Contact duration of two spheres of radii ri, rj.
   double contact_duration(double ri, double rj) const { return contact_duration(reduced_mass(mass(ri), mass(rj))); }
 
+  /// Each parameter finite and of the right sign (a snapshot's material; a configuration's is
+  /// checked against the ranges of config_keys()). Throws std::invalid_argument naming it.
   void validate() const {
-    if (!(density > 0) || !std::isfinite(density)) throw std::invalid_argument("material: density must be > 0");
-    if (!(stiffness > 0) || !std::isfinite(stiffness)) throw std::invalid_argument("material: stiffness must be > 0");
-    if (!(viscosity >= 0) || !std::isfinite(viscosity)) throw std::invalid_argument("material: viscosity must be >= 0");
-    if (!(background_viscosity >= 0) || !std::isfinite(background_viscosity))
-      throw std::invalid_argument("material: background_viscosity must be >= 0");
+    auto check = [](const char* name, double v, bool positive, const char* unit) {
+      if (std::isfinite(v) && (positive ? v > 0 : v >= 0)) return;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "material: %s = %g %s: must be a finite number %s", name, v, unit,
+                    positive ? "> 0" : ">= 0");
+      throw std::invalid_argument(buf);
+    };
+    check("density", density, true, "kg/m^3");
+    check("stiffness", stiffness, true, "kg/s^2");
+    check("viscosity", viscosity, false, "kg/s");
+    check("background_viscosity", background_viscosity, false, "kg/s");
   }
 };
 
