@@ -16,13 +16,14 @@ Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_
 /// Total solid volume of the mixture (m^3); the same for every N_B (paper section 2).
 double solid_volume(const MixtureConfig& m);
 
-/// Upper bound on the peak resident memory of one `granmix run` of this mixture, in bytes:
-/// kRunBaseBytes + kRunBytesPerParticle (n_a + n_b), above the peak RSS measured over
-/// N = 1e3 - 2e5 at r_B/r_A = 1 - 0.13 (docs/performance.md). A run whose linear-response
-/// solve falls back to the LDLT factorisation can need more.
+/// Estimated peak resident memory of one `granmix run` of this mixture, in bytes:
+/// kRunBaseBytes + kRunBytesPerParticle (n_a + n_b), above the peak RSS of runs measured from
+/// N = 1050 to 210000 (at most 7.8 kB per particle, docs/performance.md).
+/// The sparse direct solvers of a state (KLU, LDLT) fill in faster than N: for very large N
+/// this is the least a run needs, so what it refuses certainly cannot fit.
 std::uint64_t estimated_run_bytes(const MixtureConfig& m);
 inline constexpr std::uint64_t kRunBaseBytes = 64ull << 20;
-inline constexpr std::uint64_t kRunBytesPerParticle = 4096;
+inline constexpr std::uint64_t kRunBytesPerParticle = 8192;
 
 /// What a process may use: the machine's physical memory, or the address-space limit
 /// (ulimit -v) when lower.
