@@ -575,6 +575,9 @@ RunConfig parse_config(const std::string& text, const std::string& origin, Check
     }
   }
   try {
+    // the grid of a sweep is given, not the paper's by default
+    if (check == Check::sweep && c.has_sweep_section && !root["sweep"]["n_b"])
+      bad("sweep.n_b: missing: granmix sweep needs the grid, e.g. n_b = [50, 400]");
     switch (check) {
       case Check::keys: validate_keys(c); break;
       case Check::run: validate_run(c); break;

@@ -56,6 +56,12 @@ TEST(ConfigChecks, ASweepNeedsASweepSection) {
   } catch (const std::invalid_argument& e) {
     EXPECT_HAS(e.what(), "s.toml: [sweep]: missing");
   }
+  try {
+    parse_config("[sweep]\njobs = 1\n", "s.toml", Check::sweep);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_HAS(e.what(), "s.toml: sweep.n_b: missing");
+  }
   // what a sweep writes for its runs has one (and `run` reads it)
   EXPECT_TRUE(parse_config(to_toml(c)).has_sweep_section);
 }
