@@ -293,14 +293,39 @@ void check_key(const ConfigKey& k, const RunConfig& c) {
       k.field);
 }
 
-/// The text of a TOML node for messages ("1e+300", "\"x\"", "[1, 2]").
+/// The text of a TOML node for messages ("1e+300", "\"x\"", "[1, 2]"). Not toml++'s formatter:
+/// for an array it takes log10 of each float and casts it to size_t, undefined behaviour for a
+/// float below 1 or not finite (found by fuzz_config).
+void node_text(const toml::node& n, std::string& out, int depth) {
+  if (out.size() > 60) return;
+  if (auto* a = n.as_array()) {
+    if (depth > 2) {
+      out += "[...]";
+      return;
+    }
+    out += '[';
+    for (std::size_t i = 0; i < a->size() && out.size() <= 60; ++i) {
+      if (i) out += ", ";
+      node_text(*a->get(i), out, depth + 1);
+    }
+    out += ']';
+  } else if (n.is_table()) {
+    out += "{...}";
+  } else if (auto i = n.value_exact<std::int64_t>()) {
+    out += std::to_string(*i);
+  } else if (auto d = n.value_exact<double>()) {
+    out += num(*d);
+  } else if (auto b = n.value_exact<bool>()) {
+    out += *b ? "true" : "false";
+  } else if (auto str = n.value_exact<std::string>()) {
+    out += quoted(str->size() > 40 ? str->substr(0, 40) : *str);
+  } else {
+    out += "a date or time";
+  }
+}
 std::string node_text(const toml::node& n) {
-  std::ostringstream os;
-  n.visit([&](auto& x) {
-    if constexpr (toml::is_table<decltype(x)>) os << "{...}";
-    else os << x;
-  });
-  std::string s = os.str();
+  std::string s;
+  node_text(n, s, 0);
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
 }

@@ -55,3 +55,16 @@ TEST(ConfigText, ControlCharactersAreAnErrorNamingTheLine) {
   EXPECT_NE(e.find("u.toml:2: control character 0x00"), std::string::npos) << e;
   EXPECT_NO_THROW(parse_config("[mixture]\r\n\tn_a = 500\r\n"));
 }
+
+TEST(ConfigText, AWrongTypeIsShownAsWritten) {
+  // the fuzzer's input: toml++'s formatter of this array is undefined behaviour (log10(0.10) < 0
+  // cast to size_t)
+  std::string e = error_of("[protocol]\ngas_speed = [0.69, 0.10, inf, -0.0]\n");
+  EXPECT_NE(e.find("protocol.gas_speed = [0.69, 0.1, inf, -0]: must be a finite number"), std::string::npos) << e;
+  e = error_of("[mixture]\nn_a = \"many\"\n");
+  EXPECT_NE(e.find("mixture.n_a = \"many\": must be an integer"), std::string::npos) << e;
+  e = error_of("[mixture]\nn_a = 1979-05-27\n");
+  EXPECT_NE(e.find("mixture.n_a = a date or time: must be an integer"), std::string::npos) << e;
+  e = error_of("[sweep]\nn_b = [[[[1]]]]\n");
+  EXPECT_NE(e.find("sweep.n_b: entry [[[1]]]: each entry must be an integer"), std::string::npos) << e;
+}
