@@ -19,41 +19,15 @@
 namespace fs = std::filesystem;
 
 namespace granmix {
-namespace {
-
-/// "section.key" -> value text of the lines of to_toml, the [sweep] section left out.
-std::map<std::string, std::string> toml_keys(const RunConfig& c) {
-  RunConfig r = c;
-  r.sweep = SweepConfig{};
-  std::map<std::string, std::string> out;
-  std::istringstream in(to_toml(r));
-  std::string line, section;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    if (line.front() == '[' && line.back() == ']') {
-      section = line.substr(1, line.size() - 2);
-      continue;
-    }
-    if (section == "sweep") continue;
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    out[section + "." + line.substr(0, eq)] = line.substr(eq + 3);
-  }
-  return out;
-}
-
-}  // namespace
 
 std::vector<std::string> config_differences(const RunConfig& stored, const RunConfig& wanted) {
-  const auto a = toml_keys(stored), b = toml_keys(wanted);
+  // key by key through the one declaration of every key; the [sweep] keys do not identify a run
   std::vector<std::string> out;
-  for (const auto& [k, v] : b) {
-    auto it = a.find(k);
-    if (it == a.end()) out.push_back(k + ": (absent) -> " + v);
-    else if (it->second != v) out.push_back(k + ": " + it->second + " -> " + v);
+  for (const auto& k : config_keys()) {
+    if (std::string(k.section) == "sweep") continue;
+    const std::string a = k.value_text(stored), b = k.value_text(wanted);
+    if (a != b) out.push_back(k.full_name() + ": " + a + " -> " + b);
   }
-  for (const auto& [k, v] : a)
-    if (!b.count(k)) out.push_back(k + ": " + v + " -> (absent)");
   return out;
 }
 

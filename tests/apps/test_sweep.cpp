@@ -108,8 +108,8 @@ TEST(Sweep, ARunOfAnotherConfigurationIsRefusedNamingTheKeysOrRerunAside) {
   EXPECT_NE(sweep(changed, out), 0);
   std::string log = slurp(base / "sweep.log");
   EXPECT_NE(log.find(run6.string()), std::string::npos) << log;
-  EXPECT_NE(log.find("material.stiffness: 500000000 -> 1000000000"), std::string::npos) << log;
-  EXPECT_NE(log.find("protocol.nu_states: [0.80000000000000004] -> [0.78000000000000003]"), std::string::npos) << log;
+  EXPECT_NE(log.find("material.stiffness: 5e+08 -> 1e+09"), std::string::npos) << log;
+  EXPECT_NE(log.find("protocol.nu_states: [0.8] -> [0.78]"), std::string::npos) << log;
   EXPECT_NE(log.find("--rerun-changed"), std::string::npos) << log;
   EXPECT_EQ(slurp(out / "states.csv"), table) << "the old table is not given as the new one";
   EXPECT_NE(sweep(changed, out, "--combine-only"), 0);

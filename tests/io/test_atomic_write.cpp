@@ -147,7 +147,7 @@ TEST(AtomicWrite, TheErrorNamesTheFileAndTheReason) {
 // != 0, no truncated file under a final name; the same command without the limit resumes
 // and finishes.
 TEST(AtomicWrite, RunUnderAFileSizeLimitFailsCleanlyAndResumes) {
-  if (!fs::exists(GRANMIX_EXE)) GTEST_SKIP() << "granmix not built at " << GRANMIX_EXE;
+  ASSERT_TRUE(fs::exists(GRANMIX_EXE)) << "granmix not built at " << GRANMIX_EXE;
   TempDir d;
   const std::string cfg = d.file("tiny.toml");
   std::ofstream(cfg) << "[mixture]\nn_a = 100\nn_b = 40\n[protocol]\nnu_states = [0.72, 0.80]\n";
@@ -172,10 +172,14 @@ TEST(AtomicWrite, RunUnderAFileSizeLimitFailsCleanlyAndResumes) {
     EXPECT_NE(WEXITSTATUS(status), 0);
     const std::string err = slurp(d.file("err.txt"));
     EXPECT_NE(err.find("File too large"), std::string::npos) << err;
-    for (const auto& e : fs::recursive_directory_iterator(out)) {
-      const std::string name = e.path().filename().string();
-      EXPECT_EQ(name.find(".tmp"), std::string::npos) << "temporary left behind: " << e.path();
-      if (e.path().extension() == ".h5") EXPECT_NO_THROW(read_snapshot(e.path().string())) << e.path();
+    // a run that fails before its first result is kept removes what it started (nothing to
+    // resume); otherwise every file left must be whole
+    if (fs::exists(out)) {
+      for (const auto& e : fs::recursive_directory_iterator(out)) {
+        const std::string name = e.path().filename().string();
+        EXPECT_EQ(name.find(".tmp"), std::string::npos) << "temporary left behind: " << e.path();
+        if (e.path().extension() == ".h5") EXPECT_NO_THROW(read_snapshot(e.path().string())) << e.path();
+      }
     }
     const int rc = std::system((std::string(GRANMIX_EXE) + " run '" + cfg + "' --out '" + out + "' --quiet > /dev/null 2>&1").c_str());
     EXPECT_EQ(rc, 0) << "the rerun without the limit did not resume";
@@ -204,7 +208,7 @@ TEST(AtomicWrite, APlantedLinkAtAGuessableTemporaryIsNotFollowed) {
 }
 
 TEST(AtomicWrite, CliExportThroughAPlantedLinkAtOutTmp) {
-  if (!fs::exists(GRANMIX_EXE)) GTEST_SKIP() << "granmix not built at " << GRANMIX_EXE;
+  ASSERT_TRUE(fs::exists(GRANMIX_EXE)) << "granmix not built at " << GRANMIX_EXE;
   TempDir d;
   const std::string victim = d.file("victim.txt");
   std::ofstream(victim) << "precious\n";
@@ -245,7 +249,7 @@ TEST(AtomicWrite, ASymlinkTargetIsRefused) {
 }
 
 TEST(AtomicWrite, CliExportRefusesASymlinkTarget) {
-  if (!fs::exists(GRANMIX_EXE)) GTEST_SKIP() << "granmix not built at " << GRANMIX_EXE;
+  ASSERT_TRUE(fs::exists(GRANMIX_EXE)) << "granmix not built at " << GRANMIX_EXE;
   TempDir d;
   const std::string victim = d.file("victim.txt");
   std::ofstream(victim) << "precious\n";

@@ -155,7 +155,7 @@ TEST_F(FinishedRun, ADifferentConfigurationIsRefusedNamingTheKeys) {
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("mixture.seed: 1 -> 2"), std::string::npos) << m;
-    EXPECT_NE(m.find("material.stiffness: 500000000 -> 1000000000"), std::string::npos) << m;
+    EXPECT_NE(m.find("material.stiffness: 5e+08 -> 1e+09"), std::string::npos) << m;
     EXPECT_EQ(m.find("mixture.n_a"), std::string::npos) << "only the differing keys: " << m;
   }
 }
