@@ -198,6 +198,10 @@ std::string check_attribute_message(const unsigned char* m, std::uint64_t msize)
   // variable-length data are stored as 16-byte heap references: libhdf5 sizes the buffer by
   // the declared size but copies 16 bytes per element
   if ((t[0] & 0x0f) == 9 && elem != 16) return "variable-length attribute with a wrong element size";
+  // a variable-length string's base type is one byte (a larger one multiplies the buffer
+  // libhdf5 allocates for the string: 12 GB out of a 21 KB file)
+  if ((t[0] & 0x0f) == 9 && (t[1] & 0x0f) == 1 && (dt < 16 || le(t + 12, 4) != 1))
+    return "variable-length string attribute with a wrong character size";
   const unsigned char* d = m + at_ds;
   const int rank = d[1];
   if (rank > 32) return "attribute dataspace with too many dimensions";
