@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 
@@ -278,11 +279,19 @@ std::string check_object_header(const Source& src, std::uint64_t addr) {
 std::string check_local_heaps(const Source& src) {
   const unsigned char* b = src.bytes;
   const std::size_t n = src.file_size;
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> ranges;
   for (std::size_t off = find_bytes(b, n, 0, "HEAP", 4); off != SIZE_MAX && off + 32 <= n; off = find_bytes(b, n, off + 1, "HEAP", 4)) {
     if (b[off + 4] != 0) continue;
     const std::uint64_t size = le(b + off + 8, 8), data = le(b + off + 24, 8);
     if (size > n || data > n || src.base + data > n - size) return "local heap larger than the file";
+    const std::uint64_t at = src.base + data;
+    if (at < off + 32 && at + size > off) return "local heap data overlapping its header";
+    ranges.emplace_back(at, at + size);
   }
+  // two heaps sharing (or overlapping in) one data block confuse libhdf5's metadata cache
+  std::sort(ranges.begin(), ranges.end());
+  for (std::size_t k = 1; k < ranges.size(); ++k)
+    if (ranges[k].first < ranges[k - 1].second) return "local heaps sharing their data";
   return "";
 }
 
