@@ -298,6 +298,7 @@ std::string check_local_heaps(const Source& src) {
 // The root group's object header address from the superblock.
 std::string check_root(const Source& src) {
   const unsigned char* sb = src.bytes + src.base;
+  if (src.base + 16 > src.file_size) return "truncated superblock";
   const int version = sb[8];
   const std::size_t at = version == 0 ? 64 : version == 1 ? 68 : version <= 3 ? 36 : 0;
   if (at == 0) return "unknown superblock version";
