@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 
@@ -198,6 +199,10 @@ std::string check_attribute_message(const unsigned char* m, std::uint64_t msize)
   // variable-length data are stored as 16-byte heap references: libhdf5 sizes the buffer by
   // the declared size but copies 16 bytes per element
   if ((t[0] & 0x0f) == 9 && elem != 16) return "variable-length attribute with a wrong element size";
+  // a variable-length string's base type is one byte (a larger one multiplies the buffer
+  // libhdf5 allocates for the string: 12 GB out of a 21 KB file)
+  if ((t[0] & 0x0f) == 9 && (t[1] & 0x0f) == 1 && (dt < 16 || le(t + 12, 4) != 1))
+    return "variable-length string attribute with a wrong character size";
   const unsigned char* d = m + at_ds;
   const int rank = d[1];
   if (rank > 32) return "attribute dataspace with too many dimensions";
@@ -274,17 +279,26 @@ std::string check_object_header(const Source& src, std::uint64_t addr) {
 std::string check_local_heaps(const Source& src) {
   const unsigned char* b = src.bytes;
   const std::size_t n = src.file_size;
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> ranges;
   for (std::size_t off = find_bytes(b, n, 0, "HEAP", 4); off != SIZE_MAX && off + 32 <= n; off = find_bytes(b, n, off + 1, "HEAP", 4)) {
     if (b[off + 4] != 0) continue;
     const std::uint64_t size = le(b + off + 8, 8), data = le(b + off + 24, 8);
     if (size > n || data > n || src.base + data > n - size) return "local heap larger than the file";
+    const std::uint64_t at = src.base + data;
+    if (at < off + 32 && at + size > off) return "local heap data overlapping its header";
+    ranges.emplace_back(at, at + size);
   }
+  // two heaps sharing (or overlapping in) one data block confuse libhdf5's metadata cache
+  std::sort(ranges.begin(), ranges.end());
+  for (std::size_t k = 1; k < ranges.size(); ++k)
+    if (ranges[k].first < ranges[k - 1].second) return "local heaps sharing their data";
   return "";
 }
 
 // The root group's object header address from the superblock.
 std::string check_root(const Source& src) {
   const unsigned char* sb = src.bytes + src.base;
+  if (src.base + 16 > src.file_size) return "truncated superblock";
   const int version = sb[8];
   const std::size_t at = version == 0 ? 64 : version == 1 ? 68 : version <= 3 ? 36 : 0;
   if (at == 0) return "unknown superblock version";
