@@ -435,14 +435,14 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
     // Every stored chunk must lie inside the file, and an unfiltered chunk must hold the whole
     // chunk (libhdf5 1.10 copies chunk x element size bytes from it whatever its index says).
     hsize_t nchunks = 0;
-    if (H5Dget_num_chunks(d, H5S_ALL, &nchunks) < 0) fail_h5(path, std::string("cannot read the chunks of field ") + name);
+    if (H5Dget_num_chunks(d, sp, &nchunks) < 0) fail_h5(path, std::string("cannot read the chunks of field ") + name);
     if (nchunks > src.file_size) fail(path, std::string("field ") + name + " declares more chunks than the file can hold");
     const long double chunk_bytes = celems * fsize;
     for (hsize_t c = 0; c < nchunks; ++c) {
       hsize_t coords[2] = {0, 0}, size = 0;
       unsigned mask = 0;
       haddr_t addr = HADDR_UNDEF;
-      if (H5Dget_chunk_info(d, H5S_ALL, c, coords, &mask, &addr, &size) < 0)
+      if (H5Dget_chunk_info(d, sp, c, coords, &mask, &addr, &size) < 0)
         fail_h5(path, std::string("cannot read the chunks of field ") + name);
       if (addr == HADDR_UNDEF || addr > src.file_size - src.base || size > src.file_size - src.base - addr ||
           (nfilters == 0 && static_cast<long double>(size) != chunk_bytes))
