@@ -6,7 +6,7 @@
 // asserts off as in the release library (they fire on input its parser then reports as an error):
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 //     '-DTOML_ASSERT(x)=((void)0)' -Iinclude fuzz/fuzz_config.cpp src/protocol/config.cpp -o fuzz_config
-//   ./fuzz_config -runs=1000000 -rss_limit_mb=1024 -malloc_limit_mb=1024 fuzz/corpus/config
+//   ./fuzz_config -runs=1000000 -rss_limit_mb=1024 -malloc_limit_mb=1024 fuzz/corpus/fuzz_config
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
