@@ -215,6 +215,42 @@ std::string check_attribute_message(const unsigned char* m, std::uint64_t msize)
   return "";
 }
 
+// A data layout message: a chunked layout's chunk dimensions must all be > 0 (libhdf5 1.10
+// divides by them when it opens the dataset). Versions 1-2: version, rank, class, 5 reserved,
+// address, dims (4 bytes); 3: version, class, rank, address, dims (4 bytes); 4: version,
+// class, flags, rank, dimension width, dims.
+std::string check_layout_message(const unsigned char* m, std::uint64_t msize) {
+  if (msize < 2) return "layout message too short";
+  const int version = m[0];
+  std::uint64_t ndims = 0, at = 0;
+  int width = 4;
+  if (version == 1 || version == 2) {
+    if (msize < 8) return "layout message too short";
+    if (m[2] != 2) return "";
+    ndims = m[1];
+    at = 16;
+  } else if (version == 3) {
+    if (m[1] != 2) return "";
+    if (msize < 3) return "layout message too short";
+    ndims = m[2];
+    at = 11;
+  } else if (version == 4) {
+    if (m[1] != 2) return "";
+    if (msize < 5) return "layout message too short";
+    ndims = m[3];
+    width = m[4];
+    at = 5;
+    if (width < 1 || width > 8) return "layout message with a bad dimension width";
+  } else {
+    return "layout message with an unknown version";
+  }
+  if (ndims < 1 || ndims > 33) return "chunked layout with a bad rank";
+  if (at + ndims * std::uint64_t(width) > msize) return "layout message larger than its header";
+  for (std::uint64_t k = 0; k < ndims; ++k)
+    if (le(m + at + k * width, width) == 0) return "chunked layout with a chunk dimension of 0";
+  return "";
+}
+
 std::string check_object_header(const Source& src, std::uint64_t addr) {
   const unsigned char* b = src.bytes;
   const std::size_t n = src.file_size;
@@ -260,6 +296,9 @@ std::string check_object_header(const Source& src, std::uint64_t addr) {
       const unsigned type = v2 ? b[p] : static_cast<unsigned>(le(b + p, 2));
       const std::uint64_t msize = v2 ? le(b + p + 1, 2) : le(b + p + 2, 2);
       if (msize > end - p - hdr) return "object header message larger than its header";
+      if (type == 0x08) {  // data layout
+        if (const std::string why = check_layout_message(b + p + hdr, msize); !why.empty()) return why;
+      }
       if (type == 0x0C) {  // attribute
         if (const std::string why = check_attribute_message(b + p + hdr, msize); !why.empty()) return why;
       }
