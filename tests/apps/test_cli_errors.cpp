@@ -23,18 +23,7 @@ namespace {
 /// A valid snapshot every command can work on: a simple cubic lattice of spheres overlapping
 /// by 1% of the diameter (6 balanced contacts each: static, certifiable, with a bulk modulus).
 std::string good_snapshot(const CliDir& d) {
-  const int n = 4;
-  const double r = 1.5e-3, a = 2 * r * 0.99;
-  Snapshot s;
-  s.box = Box({n * a, n * a, n * a});
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        s.position.push_back({(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a});
-        s.radius.push_back(r);
-        s.species.push_back(0);
-      }
-  s.material = granmix::testing::paper_material();
+  const Snapshot s = granmix::testing::simple_cubic_lattice();
   const std::string p = d.file("good.h5");
   write_snapshot(p, s);
   return p;

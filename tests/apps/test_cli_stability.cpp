@@ -19,20 +19,7 @@ using granmix::testing::CliResult;
 
 namespace {
 
-Snapshot lattice(int n = 4, double squeeze = 0.99) {
-  const double r = 1.5e-3, a = 2 * r * squeeze;
-  Snapshot s;
-  s.box = Box({n * a, n * a, n * a});
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        s.position.push_back({(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a});
-        s.radius.push_back(r);
-        s.species.push_back(0);
-      }
-  s.material = granmix::testing::paper_material();
-  return s;
-}
+Snapshot lattice() { return granmix::testing::simple_cubic_lattice(); }
 
 /// `count` particles at one point of a box (count = 2: one coincident pair); with `others`,
 /// a lattice around them.

@@ -179,4 +179,21 @@ inline Material paper_material(double gamma = kViscosity, double gamma_b = 0.1) 
   return m;
 }
 
+/// n^3 equal spheres of the paper's radius on a simple cubic lattice, neighbours overlapping
+/// by (1 - squeeze) of the diameter: 6 balanced contacts each, a static and certifiable packing.
+inline Snapshot simple_cubic_lattice(int n = 4, double squeeze = 0.99) {
+  const double r = kRadiusA, a = 2 * r * squeeze;
+  Snapshot s;
+  s.box = Box({n * a, n * a, n * a});
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        s.position.push_back({(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a});
+        s.radius.push_back(r);
+        s.species.push_back(0);
+      }
+  s.material = paper_material();
+  return s;
+}
+
 }  // namespace granmix::testing
