@@ -38,6 +38,7 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -58,7 +59,7 @@ configure_file(src/core/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp
 add_library(granmix_core STATIC ${GRANMIX_CORE_SOURCES} ${CMAKE_BINARY_DIR}/generated/version.cpp)
 target_include_directories(granmix_core PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(granmix_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-                      PRIVATE HDF5::HDF5 tomlplusplus::tomlplusplus)
+                      PRIVATE HDF5::HDF5 ZLIB::ZLIB tomlplusplus::tomlplusplus)
 
 # ---- pore analyser (CGAL stays in here) ----
 if(GRANMIX_WITH_PORES)

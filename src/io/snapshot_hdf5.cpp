@@ -1,15 +1,16 @@
 // HDF5 snapshot reader and writer (contracts.md "Snapshot file (HDF5), version 1"), on the
-// HDF5 C API. The reader accepts any chunking, compression and numeric storage type (HDF5
-// converts to the native type) and ignores unknown groups and attributes.
+// HDF5 C API. The reader accepts any chunking, deflate compression (with or without shuffle)
+// and numeric storage type (HDF5 converts to the native type) and ignores unknown groups and
+// attributes.
 #include <fcntl.h>
 #include <hdf5.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
@@ -414,6 +415,46 @@ std::vector<double> read_double_attr(const Source& src, hid_t obj, const char* n
   return v;
 }
 
+// The filter pipeline of a chunked dataset, as the reader supports it: deflate, optionally
+// after shuffle (what h5py, h5repack and the HDF5 tools write). Returns the index of the deflate
+// filter in the pipeline (-1 for shuffle alone), or throws for anything else.
+int supported_filters(const std::string& path, hid_t dcpl, int nfilters, const char* name) {
+  int deflate = -1;
+  for (int k = 0; k < nfilters; ++k) {
+    unsigned flags = 0, cd[8] = {};
+    std::size_t ncd = 8;
+    char fname[64] = {};
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, static_cast<unsigned>(k), &flags, &ncd, cd, sizeof fname, fname, nullptr);
+    if (id == H5Z_FILTER_DEFLATE && deflate < 0 && k == nfilters - 1) {
+      deflate = k;
+    } else if (id == H5Z_FILTER_SHUFFLE && k == 0) {
+    } else {
+      H5Eclear2(H5E_DEFAULT);
+      fail(path, std::string("field ") + name + " is stored with a filter granmix does not read (" +
+                     (id < 0 ? std::string("unknown") : "HDF5 filter " + std::to_string(id)) +
+                     "; supported: deflate, shuffle then deflate, shuffle)");
+    }
+  }
+  return deflate;
+}
+
+// Inflates one raw deflate chunk and reports whether it decodes to exactly `expect` bytes, as
+// a complete zlib stream. libhdf5 1.10 trusts the decoded size: a stream that inflates to less
+// than a chunk makes H5Dread copy past the end of its buffer.
+bool inflates_to(const std::vector<unsigned char>& raw, std::size_t expect) {
+  std::vector<unsigned char> out(expect + 1);
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) return false;
+  z.next_in = const_cast<unsigned char*>(raw.data());
+  z.avail_in = static_cast<uInt>(raw.size());
+  z.next_out = out.data();
+  z.avail_out = static_cast<uInt>(out.size());
+  const int rc = inflate(&z, Z_FINISH);
+  const std::size_t got = z.total_out;
+  inflateEnd(&z);
+  return rc == Z_STREAM_END && got == expect;
+}
+
 // Reads a numeric dataset of shape (rows) or (rows, cols). `expect_rows` (when set) is the
 // particle count of a dataset read before: a different count is refused before anything is
 // allocated. The allocation is bounded by what the file can hold.
@@ -477,6 +518,8 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
     if (H5Dget_num_chunks(d, sp, &nchunks) < 0) fail_h5(path, std::string("cannot read the chunks of field ") + name);
     if (nchunks > src.file_size) fail(path, std::string("field ") + name + " declares more chunks than the file can hold");
     const long double chunk_bytes = celems * fsize;
+    const int deflate = nfilters > 0 ? supported_filters(path, dcpl, nfilters, name) : -1;
+    std::vector<unsigned char> raw;
     for (hsize_t c = 0; c < nchunks; ++c) {
       hsize_t coords[2] = {0, 0}, size = 0;
       unsigned mask = 0;
@@ -486,6 +529,18 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
       if (addr == HADDR_UNDEF || addr > src.file_size - src.base || size > src.file_size - src.base - addr ||
           (nfilters == 0 && static_cast<long double>(size) != chunk_bytes))
         fail(path, std::string("field ") + name + " has a chunk that does not match its storage (corrupted file)");
+      if (nfilters > 0) {  // a filtered chunk must decode to exactly one chunk
+        const bool inflated = deflate >= 0 && !(mask & (1u << deflate));
+        bool ok = inflated || static_cast<long double>(size) == chunk_bytes;
+        if (ok && inflated) {
+          raw.assign(size, 0);
+          std::uint32_t applied = 0;
+          ok = size <= 0xffffffffu && H5Dread_chunk(d, H5P_DEFAULT, coords, &applied, raw.data()) >= 0 &&
+               inflates_to(raw, static_cast<std::size_t>(chunk_bytes));
+          H5Eclear2(H5E_DEFAULT);
+        }
+        if (!ok) fail(path, std::string("field ") + name + " has a compressed chunk that does not decode to its size (corrupted file)");
+      }
     }
   }
   rows = dims[0];

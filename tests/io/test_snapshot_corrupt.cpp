@@ -3,7 +3,7 @@
 // (so that one crash is reported as the case that crashed) with its address space limited
 // where no sanitizer is in the way. Files are made here with the HDF5 C API: wrong types of
 // /format, declared extents far beyond the file, missing and mismatched datasets, truncated
-// files, and 300 random multi-bit flips (fixed seed) of a valid small snapshot. Old files with
+// files, compressed chunks that decode to the wrong size, and 300 random multi-bit flips (fixed seed) of a valid small snapshot. Old files with
 // variable-length string attributes still read.
 #include <gtest/gtest.h>
 #if __has_include(<hdf5.h>)
@@ -14,6 +14,7 @@
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <cstring>
 #include <filesystem>
@@ -137,6 +138,32 @@ void huge_dataset(hid_t f, const char* name, hsize_t rows, hsize_t cols, hsize_t
   H5Dclose(d);
   H5Pclose(dcpl);
   H5Sclose(sp);
+}
+
+// A deflate-compressed /particles/position of `rows` x 3 doubles in one chunk, whose stored
+// chunk is `raw` (written as is: a zlib stream of the wrong length, or not one at all).
+// `fletcher` adds the Fletcher-32 checksum filter instead.
+void raw_chunk_position(hid_t f, hsize_t rows, const std::vector<unsigned char>& raw, bool fletcher = false) {
+  const hsize_t dims[2] = {rows, 3};
+  const hid_t sp = H5Screate_simple(2, dims, nullptr);
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, 2, dims);
+  if (fletcher) H5Pset_fletcher32(dcpl); else H5Pset_deflate(dcpl, 6);
+  const hid_t d = H5Dcreate2(f, "/particles/position", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  const hsize_t at[2] = {0, 0};
+  H5Dwrite_chunk(d, H5P_DEFAULT, 0, at, raw.size(), raw.data());
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(sp);
+}
+// `n` bytes of doubles 1e-3, compressed by zlib.
+std::vector<unsigned char> zlib_of(std::size_t n) {
+  std::vector<double> v(n / 8 + 1, 1e-3);
+  uLongf len = compressBound(n);
+  std::vector<unsigned char> out(len);
+  compress2(out.data(), &len, reinterpret_cast<const Bytef*>(v.data()), n, 6);
+  out.resize(len);
+  return out;
 }
 
 // A valid file, old style (variable-length strings), with one part replaced by `change`.
@@ -293,6 +320,13 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"huge_radius_extent", [](Parts& p) { p.radius = [](hid_t f) { huge_dataset(f, "/particles/radius", hsize_t(1) << 40, 0); }; }},
         Case{"huge_velocity_extent", [](Parts& p) { p.extra = [](hid_t f) { huge_dataset(f, "/particles/velocity", hsize_t(1) << 33, 3); }; }},
         Case{"huge_chunks", [](Parts& p) { p.position = [](hid_t f) { huge_dataset(f, "/particles/position", 2, 3, hsize_t(1) << 28); }; }},
+        Case{"chunk_inflates_short",  // 2 x 3 doubles declared, 12 bytes stored (fuzz finding)
+             [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, zlib_of(12)); }; }},
+        Case{"chunk_inflates_long", [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, zlib_of(480)); }; }},
+        Case{"chunk_not_zlib",
+             [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, std::vector<unsigned char>(20, 0x5a)); }; }},
+        Case{"chunk_fletcher32",  // a filter the reader does not read
+             [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, std::vector<unsigned char>(52, 0), true); }; }},
         Case{"missing_position", [](Parts& p) { p.position = [](hid_t) {}; }},
         Case{"missing_radius", [](Parts& p) { p.radius = [](hid_t) {}; }},
         Case{"missing_species", [](Parts& p) { p.species = [](hid_t) {}; }},
