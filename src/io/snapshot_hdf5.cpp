@@ -195,8 +195,31 @@ std::string check_attribute_message(const unsigned char* m, std::uint64_t msize)
   auto pad = [&](std::uint64_t v) { return version == 1 ? (v + 7) & ~std::uint64_t(7) : v; };
   const std::uint64_t at_dt = (version == 3 ? 9 : 8) + pad(name), at_ds = at_dt + pad(dt), at_data = at_ds + pad(ds);
   if (at_data > msize || dt < 8 || ds < 2) return "attribute message parts larger than the message";
+  // the name's length counts its terminating NUL, which must be there (libhdf5 strdup()s it)
+  if (name < 1 || m[(version == 3 ? 9 : 8) + name - 1] != 0) return "attribute name not terminated";
   const unsigned char* t = m + at_dt;
   const std::uint64_t elem = le(t + 4, 4);
+  const int tclass = t[0] & 0x0f, tversion = t[0] >> 4;
+  // libhdf5 decodes every attribute of an object it is asked about (H5Aexists), and strdup()s
+  // the member names of compound and enumerated types without bounds: an enum declaring 503
+  // members in a 20-byte type read past the message. granmix reads only numbers and strings.
+  if (tclass == 5 || tclass == 6 || tclass == 7 || tclass == 10 || tclass > 10)
+    return "attribute of an opaque, compound, reference or array type (granmix reads none)";
+  if (tclass == 8) {  // enumeration (h5py's bool): an integer base type, then the names, then the values
+    const unsigned members = static_cast<unsigned>(le(t + 1, 2));
+    const std::uint64_t end = pad(dt);
+    if (dt < 20 || (t[8] & 0x0f) != 0) return "enumerated attribute type with a non-integer base";
+    const std::uint64_t base_size = le(t + 12, 4);
+    std::uint64_t q = 8 + 12;
+    for (unsigned k = 0; k < members; ++k) {
+      const void* nul = q < dt ? std::memchr(t + q, 0, dt - q) : nullptr;
+      if (!nul) return "enumerated attribute type with member names beyond its message";
+      const std::uint64_t len = static_cast<const unsigned char*>(nul) - (t + q) + 1;
+      q += tversion < 3 ? (len + 7) & ~std::uint64_t(7) : len;
+    }
+    if (q > end || static_cast<long double>(members) * base_size > static_cast<long double>(end - q))
+      return "enumerated attribute type larger than its message";
+  }
   // variable-length data are stored as 16-byte heap references: libhdf5 sizes the buffer by
   // the declared size but copies 16 bytes per element
   if ((t[0] & 0x0f) == 9 && elem != 16) return "variable-length attribute with a wrong element size";

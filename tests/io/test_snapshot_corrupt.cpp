@@ -166,6 +166,34 @@ std::vector<unsigned char> zlib_of(std::size_t n) {
   return out;
 }
 
+// An enumerated attribute as h5py stores a bool (int8 base, FALSE = 0, TRUE = 1).
+void attr_bool(hid_t obj, const char* name) {
+  const hid_t t = H5Tenum_create(H5T_STD_I8LE);
+  signed char v = 0;
+  H5Tenum_insert(t, "FALSE", &v);
+  v = 1;
+  H5Tenum_insert(t, "TRUE", &v);
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, &v);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+}
+// A compound attribute (h5py's complex number).
+void attr_complex(hid_t obj, const char* name) {
+  const hid_t t = H5Tcreate(H5T_COMPOUND, 16);
+  H5Tinsert(t, "r", 0, H5T_IEEE_F64LE);
+  H5Tinsert(t, "i", 8, H5T_IEEE_F64LE);
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const double v[2] = {1, 2};
+  H5Awrite(a, t, v);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+}
+
 // A valid file, old style (variable-length strings), with one part replaced by `change`.
 struct Parts {
   std::function<void(hid_t)> format = [](hid_t f) { attr_vlen_string(f, "format", "granmix-snapshot"); };
@@ -244,6 +272,17 @@ TEST(SnapshotCorrupt, NewFilesUseFixedLengthStrings) {
 }
 
 class CorruptSnapshot : public ::testing::TestWithParam<Case> {};
+
+// An unrelated bool attribute (an h5py enum) on the root group does not stop the read: the
+// enumerated-type check of the attribute messages accepts well-formed enums.
+TEST(SnapshotCorrupt, UnrelatedBoolAttributeStillReads) {
+  TempDir d;
+  Parts p;
+  p.extra = [](hid_t f) { attr_bool(f, "checked"); };
+  const std::string path = d.file("bool.h5");
+  p.write(path);
+  EXPECT_EQ(read_snapshot(path).size(), 2u);
+}
 
 TEST_P(CorruptSnapshot, IsRefusedNeverCrashes) {
   TempDir d;
@@ -327,6 +366,8 @@ INSTANTIATE_TEST_SUITE_P(
              [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, std::vector<unsigned char>(20, 0x5a)); }; }},
         Case{"chunk_fletcher32",  // a filter the reader does not read
              [](Parts& p) { p.position = [](hid_t f) { raw_chunk_position(f, 2, std::vector<unsigned char>(52, 0), true); }; }},
+        Case{"root_complex_attribute",  // libhdf5 decodes it on H5Aexists; granmix reads no compound
+             [](Parts& p) { p.extra = [](hid_t f) { attr_complex(f, "z"); }; }},
         Case{"missing_position", [](Parts& p) { p.position = [](hid_t) {}; }},
         Case{"missing_radius", [](Parts& p) { p.radius = [](hid_t) {}; }},
         Case{"missing_species", [](Parts& p) { p.species = [](hid_t) {}; }},
