@@ -117,7 +117,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
                   {"K_affine", num(K.K_affine)},
                   {"K_prime", num(K.K_prime)},
                   {"P", num(K.P)},
-                  {"p_n", num(2.0 * K.r_A * K.P / s.material.stiffness)},
+                  {"p_n", num(with_law(make_contact_law(s.material), [&](const auto& l) { return l.reduced(K.P, K.r_A); }))},
                   {"modulus_ok", K.ok},
                   {"modulus_of_static_state", c.passes},  // K means nothing for a state that fails
                   {"modulus_solver", K.solver},

@@ -53,7 +53,9 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
     // (the elastic energy from the snapshot's overlaps: evaluating the forces here would
     // re-sort storage and change the trajectory's round-off against earlier versions)
     double e0 = sys.kinetic_energy();
-    for (const auto& c : contacts) e0 += 0.5 * sys.material.stiffness * c.overlap * c.overlap;
+    with_law(sys.contact_law(), [&](const auto& law) {
+      for (const auto& c : contacts) e0 += law.potential(c.overlap, effective_radius(s.radius[c.i], s.radius[c.j]));
+    });
     struct Runaway : Observer {
       double limit;
       explicit Runaway(double e) : limit(10.0 * e) {}
@@ -84,9 +86,10 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
       bool finite = std::isfinite(sys.kinetic_energy()) && std::isfinite(st.potential);
       for (const auto& x : sys.particles.position) finite = finite && std::isfinite(x.x + x.y + x.z);
       if (!finite) throw std::runtime_error("unstable dynamics: non-finite positions or energy after the last step");
-      if (st.max_overlap_ratio > 0.5)
+      if (const double lim = with_law(sys.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
+          st.max_overlap_ratio > lim)
         throw std::runtime_error("unstable dynamics: an overlap of " + std::to_string(st.max_overlap_ratio) +
-                                 " of the smaller radius after the last step");
+                                 " of the smaller radius after the last step (the law's bound: " + std::to_string(lim) + ")");
       runaway.check(sys);
     } catch (const std::exception& e) {
       // nothing is written: a state from a diverged integration is not a continuation

@@ -21,8 +21,8 @@ using Tensor3 = std::array<std::array<double, 3>, 3>;
 struct AnalysisOptions {
   /// Frictionless mechanical stability: a non-rattler needs at least this many contacts.
   int min_contacts = 4;
-  /// Normal spring stiffness k (kg/s^2) for the elastic contact force f = k delta n and for
-  /// p_n, p. <= 0 means: take it from the snapshot's material.
+  /// Linear law only: the spring stiffness k (kg/s^2) for the elastic force f = k delta n and
+  /// for p_n, p, in place of the snapshot's. <= 0 means: the snapshot's material (and its law).
   double stiffness = 0.0;
   /// Keep the per-particle arrays (contacts per particle, rattler mask) in the result.
   bool per_particle = true;
@@ -73,13 +73,14 @@ struct StaticAnalysis {
   double cs_A = 0, cs_B = 0;        ///< Eq. compacapp, Omega C*_species / (4 pi)
   double chi = 0;                   ///< measured cs_B / cs_A (NaN when N_A or N_B is 0)
 
-  // ---- stress (section 5.2), elastic part f = k delta n only ----
-  double stiffness = 0;       ///< k used (kg/s^2)
+  // ---- stress (section 5.2), elastic part of the contact law only (linear: f = k delta n) ----
+  std::string law;            ///< the contact law used (material.law)
+  double stiffness = 0;       ///< k used (kg/s^2; the linear law's)
   Tensor3 sigma{};            ///< Eq. stresseq over all M contacts (Pa)
   double P = 0;               ///< tr(sigma)/3 (Pa)
   std::array<double, 3> P_type{0, 0, 0};  ///< P carried by AA, AB, BB contacts (sum = P)
   double P4 = 0;              ///< pressure of the M4 non-rattler contacts only (Pa)
-  double p_n = 0;             ///< Eq. press, 2 r_A P / k
+  double p_n = 0;             ///< Eq. press, 2 r_A P / k (the law's reduced(P, r_A); Hertz: P / k_h)
   double p = 0;               ///< Eq. pressnon, 2 <r> P / k (<r> over non-rattlers)
   double p4 = 0;              ///< 2 <r> P4 / k
 

@@ -12,14 +12,16 @@
 #include <vector>
 
 #include "granmix/box.hpp"
+#include "granmix/contact_law.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/vec3.hpp"
 
 namespace granmix {
 
-/// The contacts among the non-rattlers of a state, frozen: each contact is a linear spring of
-/// rest length r_a + r_b along the branch vector, which also pulls if the overlap turns
-/// negative (so the force balance is smooth within one Newton solve). Displacements u are
+/// The contacts among the non-rattlers of a state, frozen: each contact is the elastic part of
+/// the state's contact law along the branch vector, at overlap r_a + r_b - |d| (the linear law's
+/// spring also pulls if the overlap turns negative, so the force balance is smooth within one
+/// Newton solve; the Hertz force and its stiffness go to zero there, continuously). Displacements u are
 /// measured from the reference positions x0; a bond's branch vector is d = d0 + u_a - u_b,
 /// so periodic images never need to be re-evaluated.
 struct ContactNetwork {
@@ -27,10 +29,14 @@ struct ContactNetwork {
     std::uint32_t a, b;  ///< local particle indices, a < b
     Vec3 d0;             ///< branch vector x_a - x_b (minimum image) in the reference state, m
     double rest;         ///< r_a + r_b, m
+    double r_eff;        ///< r_a r_b / (r_a + r_b), m
     int type;            ///< contact type 0 = AA, 1 = AB, 2 = BB
   };
   Box box;                              ///< the (fixed) periodic box
-  double stiffness = 0.0;               ///< k, kg/s^2
+  ContactLaw law{LinearSpringDashpot(Material{})};  ///< elastic part of the state's law (no dashpot)
+  /// N/m, the scale of the contact stiffnesses that conditions the solves: the linear law's k,
+  /// else the mean tangent stiffness of the bonds in the reference state.
+  double stiffness = 0.0;
   std::size_t n_input = 0;              ///< particles in the input state
   std::vector<std::uint32_t> particle;  ///< local index -> input index (non-rattlers only)
   std::vector<std::int32_t> local;      ///< input index -> local index; -1 for rattlers
@@ -38,7 +44,7 @@ struct ContactNetwork {
   std::vector<Bond> bonds;              ///< contacts between two non-rattlers
   std::size_t input_contacts = 0;       ///< all contacts of the input (rattlers included)
   std::size_t rattler_contacts = 0;     ///< contacts that touch at least one rattler
-  double rattler_force_max = 0.0;       ///< N, largest elastic force k delta in those contacts
+  double rattler_force_max = 0.0;       ///< N, largest elastic force in those contacts
   /// N, per non-rattler (local index): the summed elastic force k delta n of its contacts with
   /// rattlers in the reference state. The equilibrium certificate adds it to the bond forces as
   /// a fixed external load (granmix/equilibrium.hpp, NewtonOptions::rattler_loads): the relaxed
@@ -49,15 +55,23 @@ struct ContactNetwork {
   std::size_t size() const { return particle.size(); }
   /// Mean overlap <delta> of the bonds in the reference state (m); 0 without bonds.
   double mean_overlap() const;
-  /// Mean contact force <|f_c|> = k <delta> of the bonds in the reference state (N).
-  double mean_force() const { return stiffness * mean_overlap(); }
+  /// Mean elastic contact force <|f_c|> of the bonds in the reference state (N); linear law:
+  /// k <delta>.
+  double mean_force() const;
+  /// Elastic force (N) and its derivative d f / d delta (N/m) of bond b at overlap delta.
+  double force(const Bond& b, double delta) const {
+    return with_law(law, [&](const auto& l) { return l.elastic_force(delta, b.r_eff); });
+  }
+  double contact_stiffness(const Bond& b, double delta) const {
+    return with_law(law, [&](const auto& l) { return l.stiffness(delta, b.r_eff); });
+  }
 };
 
 /// Builds the network: all contacts (overlap > 0, minimum image) by `detector`, iterative
 /// rattler removal (non_rattler_mask with `min_contacts`), then the bonds among the kept.
 ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> position,
                                      std::span<const double> radius, std::span<const std::int32_t> species,
-                                     double stiffness, int min_contacts = 4,
+                                     const Material& material, int min_contacts = 4,
                                      const std::string& detector = "hgrid");
 ContactNetwork build_contact_network(const Snapshot& s, int min_contacts = 4, const std::string& detector = "hgrid");
 
@@ -66,7 +80,7 @@ ContactNetwork build_contact_network(const Snapshot& s, int min_contacts = 4, co
 /// copied unchanged.
 ContactNetwork scaled_network(const ContactNetwork& net, double s);
 
-/// Net elastic force F_a = sum_bonds (+-) k (rest - |d|) d/|d| on every non-rattler (N) at
+/// Net elastic force F_a = sum_bonds (+-) f(rest - |d|) d/|d| on every non-rattler (N) at
 /// displacements u (m, one per local particle; empty = all zero). F has size().
 void network_forces(const ContactNetwork& net, std::span<const Vec3> u, std::span<Vec3> F);
 
@@ -74,8 +88,9 @@ void network_forces(const ContactNetwork& net, std::span<const Vec3> u, std::spa
 double network_residual(const ContactNetwork& net, std::span<const Vec3> u);
 
 /// Stiffness matrix H = -dF/du = d^2 E / du du (symmetric, 3 rows per particle, particle a at
-/// rows 3a..3a+2). Per bond, with n = d/l, l = |d|, f = k (rest - l):
-///   K_c = k n n^T - (f / l) (I - n n^T),   H_aa += K_c, H_bb += K_c, H_ab = H_ba -= K_c.
+/// rows 3a..3a+2). Per bond, with n = d/l, l = |d|, delta = rest - l, f = f(delta) and the
+/// law's tangent k_c = d f / d delta (linear: k):
+///   K_c = k_c n n^T - (f / l) (I - n n^T),   H_aa += K_c, H_bb += K_c, H_ab = H_ba -= K_c.
 /// With pinned >= 0 that particle's three rows and columns are removed (the rigid translation
 /// is pinned): particle p > pinned then sits at rows 3(p-1)..3(p-1)+2.
 Eigen::SparseMatrix<double> stiffness_matrix(const ContactNetwork& net, std::span<const Vec3> u = {},
@@ -93,8 +108,8 @@ struct LinearResponseOptions {
   double cg_tolerance = 1e-12;  ///< relative residual of the CG solve
   int min_contacts = 4;
   std::string detector = "hgrid";
-  /// Length scale r_A of K = (2 r_A / k) K' (m); 0 = radius of species 0 (largest radius if
-  /// the state has no species 0).
+  /// Length scale r_A of K = (2 r_A / k) K' (m; the linear law's reduction, contact_law.hpp);
+  /// 0 = radius of species 0 (largest radius if the state has no species 0).
   double r_A = 0.0;
 };
 
@@ -110,7 +125,7 @@ struct BulkModulus {
   double volume = 0.0;                ///< m^3, box volume
   std::size_t particles = 0;          ///< non-rattlers
   std::size_t contacts = 0;           ///< bonds
-  double xi_norm = 0.0;               ///< |Xi| / (k <l>) per particle (rms): 0 for a Bravais lattice
+  double xi_norm = 0.0;               ///< |Xi| / (k <l>) per particle (rms; k = ContactNetwork::stiffness): 0 for a Bravais lattice
   double solve_residual = 0.0;        ///< |H w + Xi| / |Xi| of the non-affine solve
   int cg_iterations = 0;              ///< when cg was used
   std::string solver;                 ///< "cg" or "ldlt", as used (empty: no solve was needed)
@@ -120,8 +135,9 @@ struct BulkModulus {
 };
 
 /// Linear-response bulk modulus of a static network (positions x0, displacements zero):
-///   K' = (1/9V) sum_c [k l^2 + 2 f l + (k l - f) n . (w_a - w_b)],  H w = -Xi,
-///   Xi_a = sum_c (+-) k l n  (the mixed derivative d^2E / d eps du_a, eps = ln s).
+///   K' = (1/9V) sum_c [k_c l^2 + 2 f l + (k_c l - f) n . (w_a - w_b)],  H w = -Xi,
+///   Xi_a = sum_c (+-) k_c l n  (the mixed derivative d^2E / d eps du_a, eps = ln s),
+/// with k_c the law's tangent stiffness of contact c (linear: k).
 /// See docs/equilibrium.md for the derivation.
 BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const LinearResponseOptions& opt = {});
 /// Builds the network of a snapshot, then as above.

@@ -8,12 +8,14 @@
 
 namespace granmix {
 
-/// One overlapping pair: d = minimum image of x_i - x_j, l = |d|, overlap = r_i + r_j - l > 0.
+/// One overlapping pair: d = minimum image of x_i - x_j, l = |d|, overlap = r_i + r_j - l > 0,
+/// r_eff = r_i r_j / (r_i + r_j) (what a contact law's elastic part reads).
 struct Overlap {
   std::uint32_t i, j;
   Vec3 d;
   double l;
   double overlap;
+  double r_eff;
 };
 
 /// Calls f(const Overlap&) for every pair of sys's neighbour list whose spheres overlap, in the
@@ -28,7 +30,7 @@ void for_each_overlap(System& sys, F&& f) {
     const double r2 = norm2(d);
     if (r2 >= cut * cut) continue;
     const double l = std::sqrt(r2);
-    f(Overlap{pr.i, pr.j, d, l, cut - l});
+    f(Overlap{pr.i, pr.j, d, l, cut - l, effective_radius(p.radius[pr.i], p.radius[pr.j])});
   }
 }
 

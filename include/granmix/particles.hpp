@@ -9,6 +9,9 @@ namespace granmix {
 
 enum Species : std::int32_t { kSpeciesA = 0, kSpeciesB = 1 };
 
+/// Contact type of a pair by species: 0 = AA, 1 = AB, 2 = BB.
+inline int contact_type(std::int32_t si, std::int32_t sj) { return (si != 0) + (sj != 0); }
+
 /// Structure of arrays. Velocities are peculiar (relative to the affine field of the box).
 /// `id` maps the current storage slot to the particle's index in the input (snapshot) order,
 /// so that spatial re-sorting never changes what outputs call particle i.

@@ -6,15 +6,13 @@
 #include <string>
 
 #include "granmix/box.hpp"
+#include "granmix/contact_law.hpp"
 #include "granmix/material.hpp"
 #include "granmix/neighbor_list.hpp"
 #include "granmix/particles.hpp"
 #include "granmix/snapshot.hpp"
 
 namespace granmix {
-
-/// Contact type of a pair by species: 0 = AA, 1 = AB, 2 = BB.
-inline int contact_type(std::int32_t si, std::int32_t sj) { return (si != 0) + (sj != 0); }
 
 /// What one force evaluation measured (over the contacts with overlap > 0).
 struct ForceStats {
@@ -72,6 +70,9 @@ class System {
   /// then uses the velocities of now, not those the forces were evaluated with).
   const ForceStats& stats() const;
   NeighborList& neighbor_list() { return *nlist_; }
+  /// The contact law, chosen from material.law when the system was built; its parameters
+  /// follow later changes of `material` (FIRE switches the dashpot off that way).
+  const ContactLaw& contact_law() const;
   const SystemOptions& options() const { return opt_; }
   bool prefetch() const { return particles.size() >= opt_.prefetch_min_particles; }
 
@@ -80,7 +81,8 @@ class System {
   double volume_fraction() const { return solid_volume() / box.volume(); }
   /// Pressure P = tr(sigma)/3 (Pa) from the last force evaluation (contact part only).
   double pressure() const { return stats_.virial_total() / (3.0 * box.volume()); }
-  /// Largest stable-by-default time step: min t_c / 50 over the masses present.
+  /// Largest stable-by-default time step: min t_c / 50 over the pairs present (the law's
+  /// shortest collision: contact_law.hpp).
   double default_time_step(double fraction = 1.0 / 50.0) const;
   double min_contact_duration() const;
 
@@ -101,6 +103,8 @@ class System {
  private:
   SystemOptions opt_;
   std::unique_ptr<NeighborList> nlist_;
+  mutable ContactLaw law_{LinearSpringDashpot(Material{})};
+  mutable Material law_material_;
   mutable ForceStats stats_;
   mutable bool stats_valid_ = false;
   bool stats_requested_ = false;

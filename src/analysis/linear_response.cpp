@@ -14,13 +14,12 @@
 #include <stdexcept>
 
 #include "granmix/detector.hpp"
+#include "granmix/particles.hpp"
 #include "granmix/rattlers.hpp"
 
 namespace granmix {
 
 namespace {
-inline int contact_type_of(std::int32_t si, std::int32_t sj) { return (si != 0) + (sj != 0); }
-
 Vec3 branch(const ContactNetwork::Bond& b, std::span<const Vec3> u) {
   return u.empty() ? b.d0 : b.d0 + u[b.a] - u[b.b];
 }
@@ -30,6 +29,15 @@ void check_u(const ContactNetwork& net, std::span<const Vec3> u) {
     throw std::invalid_argument("contact network: displacement vector has the wrong size");
 }
 }  // namespace
+
+double ContactNetwork::mean_force() const {
+  if (bonds.empty()) return 0.0;
+  // the linear law: k <delta> (as before the law became an interface: the same rounding)
+  if (const auto* lin = std::get_if<LinearSpringDashpot>(&law)) return lin->elastic_force(mean_overlap());
+  double s = 0.0;
+  for (const auto& b : bonds) s += force(b, b.rest - norm(b.d0));
+  return s / double(bonds.size());
+}
 
 double ContactNetwork::mean_overlap() const {
   if (bonds.empty()) return 0.0;
@@ -48,13 +56,13 @@ double reference_radius_A(std::span<const double> radius, std::span<const std::i
 }
 
 ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> x, std::span<const double> r,
-                                     std::span<const std::int32_t> sp, double k, int min_contacts,
-                                     const std::string& detector) {
+                                     std::span<const std::int32_t> sp, const Material& material,
+                                     int min_contacts, const std::string& detector) {
   const std::size_t n = x.size();
   if (r.size() != n || sp.size() != n) throw std::invalid_argument("contact network: array sizes differ");
   ContactNetwork net;
   net.box = Box(box.lengths());
-  net.stiffness = k;
+  net.law = elastic_only(make_contact_law(material));
   net.n_input = n;
   std::vector<Vec3> xw(n);
   for (std::size_t i = 0; i < n; ++i) xw[i] = box.wrap(x[i]);
@@ -77,29 +85,40 @@ ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> x, st
       b.b = std::uint32_t(net.local[c.j]);
       b.d0 = net.box.minimum_image(xw[c.i] - xw[c.j]);
       b.rest = r[c.i] + r[c.j];
-      b.type = contact_type_of(sp[c.i], sp[c.j]);
+      b.r_eff = effective_radius(r[c.i], r[c.j]);
+      b.type = contact_type(sp[c.i], sp[c.j]);
       net.bonds.push_back(b);
     } else {
       ++net.rattler_contacts;
-      net.rattler_force_max = std::max(net.rattler_force_max, k * c.overlap);
-      // the force of a rattler on a non-rattler neighbour: k delta along the branch vector
-      // from the rattler to it (repulsive)
+      ContactNetwork::Bond rb;
+      rb.r_eff = effective_radius(r[c.i], r[c.j]);
+      const double fc = net.force(rb, c.overlap);
+      net.rattler_force_max = std::max(net.rattler_force_max, fc);
+      // the force of a rattler on a non-rattler neighbour: the elastic force along the branch
+      // vector from the rattler to it (repulsive)
       if (keep[c.i] || keep[c.j]) {
         const Vec3 d = net.box.minimum_image(xw[c.i] - xw[c.j]);  // from j to i
         const double l = norm(d);
         if (l > 0) {
-          const Vec3 f = (k * c.overlap / l) * d;  // force on i
+          const Vec3 f = (fc / l) * d;  // force on i
           if (keep[c.i]) net.rattler_load[std::size_t(net.local[c.i])] += f;
           else net.rattler_load[std::size_t(net.local[c.j])] -= f;
         }
       }
     }
   }
+  if (const auto* lin = std::get_if<LinearSpringDashpot>(&net.law)) {
+    net.stiffness = lin->k;
+  } else {
+    double sk = 0.0;
+    for (const auto& b : net.bonds) sk += net.contact_stiffness(b, b.rest - norm(b.d0));
+    net.stiffness = net.bonds.empty() ? 1.0 : sk / double(net.bonds.size());
+  }
   return net;
 }
 
 ContactNetwork build_contact_network(const Snapshot& s, int min_contacts, const std::string& detector) {
-  return build_contact_network(s.box, s.position, s.radius, s.species, s.material.stiffness, min_contacts, detector);
+  return build_contact_network(s.box, s.position, s.radius, s.species, s.material, min_contacts, detector);
 }
 
 ContactNetwork scaled_network(const ContactNetwork& net, double s) {
@@ -115,12 +134,11 @@ void network_forces(const ContactNetwork& net, std::span<const Vec3> u, std::spa
   check_u(net, u);
   if (F.size() != net.size()) throw std::invalid_argument("network_forces: force vector has the wrong size");
   std::fill(F.begin(), F.end(), Vec3{});
-  const double k = net.stiffness;
   for (const auto& b : net.bonds) {
     const Vec3 d = branch(b, u);
     const double l = norm(d);
     // f n with n = d / l: force on a (pushes a away from b when the overlap is positive)
-    const Vec3 f = (k * (b.rest - l) / l) * d;
+    const Vec3 f = (net.force(b, b.rest - l) / l) * d;
     F[b.a] += f;
     F[b.b] -= f;
   }
@@ -148,12 +166,12 @@ Eigen::SparseMatrix<double> stiffness_matrix(const ContactNetwork& net, std::spa
   };
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(net.bonds.size() * 36);
-  const double k = net.stiffness;
   for (const auto& b : net.bonds) {
     const Vec3 d = branch(b, u);
     const double l = norm(d);
     const Vec3 nv = d / l;
-    const double f = k * (b.rest - l);
+    const double f = net.force(b, b.rest - l);
+    const double k = net.contact_stiffness(b, b.rest - l);
     const double g = f / l;  // geometric (pre-stress) term
     double Kc[3][3];
     for (int p = 0; p < 3; ++p)
@@ -179,10 +197,9 @@ Eigen::SparseMatrix<double> stiffness_matrix(const ContactNetwork& net, std::spa
 std::array<double, 3> network_pressure(const ContactNetwork& net, std::span<const Vec3> u) {
   check_u(net, u);
   std::array<double, 3> P{0, 0, 0};
-  const double k = net.stiffness;
   for (const auto& b : net.bonds) {
     const double l = norm(branch(b, u));
-    P[b.type] += k * (b.rest - l) * l;
+    P[b.type] += net.force(b, b.rest - l) * l;
   }
   const double V = net.box.volume();
   for (auto& p : P) p /= 3.0 * V;
@@ -215,17 +232,18 @@ BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const Lin
   for (const auto& b : net.bonds) {
     const double l = norm(b.d0);
     const Vec3 nv = b.d0 / l;
-    const double f = k * (b.rest - l);
-    affine += k * l * l + 2.0 * f * l;
+    const double f = net.force(b, b.rest - l);
+    const double kc = net.contact_stiffness(b, b.rest - l);
+    affine += kc * l * l + 2.0 * f * l;
     mean_l += l;
     for (int p = 0; p < 3; ++p) {
-      if (b.a != 0) xi[3 * (std::ptrdiff_t(b.a) - 1) + p] += k * l * nv[p];
-      if (b.b != 0) xi[3 * (std::ptrdiff_t(b.b) - 1) + p] -= k * l * nv[p];
+      if (b.a != 0) xi[3 * (std::ptrdiff_t(b.a) - 1) + p] += kc * l * nv[p];
+      if (b.b != 0) xi[3 * (std::ptrdiff_t(b.b) - 1) + p] -= kc * l * nv[p];
     }
   }
   mean_l /= double(net.bonds.size());
   res.xi_norm = xi.norm() / (k * mean_l * std::sqrt(double(n)));
-  const double scale = 2.0 * r_A / k;
+  const double scale = with_law(net.law, [&](const auto& l) { return l.reduced(1.0, r_A); });
   res.K_affine = scale * affine / (9.0 * V);
 
   // Non-affine relaxation per unit strain: H w = -Xi. Skip the solve when Xi vanishes
@@ -280,9 +298,10 @@ BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const Lin
   for (const auto& b : net.bonds) {
     const double l = norm(b.d0);
     const Vec3 nv = b.d0 / l;
-    const double f = k * (b.rest - l);
+    const double f = net.force(b, b.rest - l);
+    const double kc = net.contact_stiffness(b, b.rest - l);
     const double dn = dot(nv, wv(b.a) - wv(b.b));
-    Kp[b.type] += k * l * l + 2.0 * f * l + (k * l - f) * dn;
+    Kp[b.type] += kc * l * l + 2.0 * f * l + (kc * l - f) * dn;
   }
   double Ksum = 0.0;
   for (int t = 0; t < 3; ++t) {

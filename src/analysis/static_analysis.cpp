@@ -39,8 +39,15 @@ StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contac
   if (s.radius.size() != n || s.species.size() != n)
     throw std::invalid_argument("analyze_static: position, radius and species differ in length");
   StaticAnalysis a;
-  a.stiffness = opt.stiffness > 0 ? opt.stiffness : s.material.stiffness;
-  const double k = a.stiffness;
+  Material mat = s.material;
+  if (opt.stiffness > 0) mat.stiffness = opt.stiffness;
+  a.stiffness = mat.stiffness;
+  a.law = mat.law;
+  const ContactLaw law = make_contact_law(mat);
+  auto elastic = [&](double delta, double r_eff) {
+    return with_law(law, [&](const auto& l) { return l.elastic_force(delta, r_eff); });
+  };
+  auto reduced = [&](double stress, double r) { return with_law(law, [&](const auto& l) { return l.reduced(stress, r); }); };
   const double V = s.box.volume();
   a.volume = V;
   a.N = n;
@@ -125,7 +132,7 @@ StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contac
     const double dist = norm(d);
     if (!(dist > 0)) throw std::invalid_argument("analyze_static: two particles at the same position");
     const Vec3 nv = d / dist;
-    const double f = k * c.overlap;  // elastic normal force only (static analysis)
+    const double f = elastic(c.overlap, effective_radius(s.radius[c.i], s.radius[c.j]));  // elastic part only
     const double w = dist * f / V;
     add_nn(a.sigma, nv, w);
     a.P_type[contact_type(s.species[c.i], s.species[c.j])] += w / 3.0;
@@ -139,9 +146,9 @@ StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contac
     }
   }
   a.P = trace(a.sigma) / 3.0;
-  a.p_n = 2.0 * a.r_A * a.P / k;
-  a.p = 2.0 * a.mean_r * a.P / k;
-  a.p4 = 2.0 * a.mean_r * a.P4 / k;
+  a.p_n = reduced(a.P, a.r_A);
+  a.p = reduced(a.P, a.mean_r);
+  a.p4 = reduced(a.P4, a.mean_r);
 
   const double m4 = double(a.contacts4);
   if (a.contacts4) {
@@ -242,6 +249,7 @@ nlohmann::json to_json_object(const StaticAnalysis& a, bool per_particle) {
   j["chi"] = num(a.chi);
   // stress
   j["stiffness"] = num(a.stiffness);
+  j["law"] = a.law;
   j["sigma"] = num(a.sigma);
   j["P"] = num(a.P);
   j["P_AA"] = num(a.P_type[0]);

@@ -14,6 +14,8 @@ System::System(const Snapshot& s, SystemOptions opt) : opt_(std::move(opt)) {
   box = s.box;
   material = s.material;
   material.validate();
+  law_ = make_contact_law(material);  // the law is chosen here, once, from material.law
+  law_material_ = material;
   time = s.time;
   step = s.step;
   stage = s.stage;
@@ -45,23 +47,22 @@ void System::scale_mass(std::int32_t sp, double factor) {
 
 namespace {
 
-// One pair of the generic force loop: the linear spring-dashpot law (contact_law.hpp) on the
-// pair geometry. Returns false if the pair does not touch. fn is the normal force (N), F the
-// force on i, dist the centre distance, delta the overlap.
+// One pair of the generic force loop: the contact law (contact_law.hpp) on the pair geometry.
+// Returns false if the pair does not touch. fn is the normal force (N), F the force on i, dist
+// the centre distance, delta the overlap.
 struct PairForce {
   double fn, dist, delta;
   Vec3 F;
 };
-inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, double g_n, PairForce& o) {
+template <class Law>
+inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, const Law& law, const PairData& pd, PairForce& o) {
   const double r2 = norm2(d);
   if (r2 >= cut * cut) return false;
   o.dist = std::sqrt(r2);
   const double inv = 1.0 / o.dist;
   o.delta = cut - o.dist;
-  // overlap rate d(delta)/dt = -(v_rel . d) / |d|; f_n = k delta + gamma d(delta)/dt, i.e.
-  // LinearSpringDashpot::normal_force written out: calling it through the law object measured
-  // 5-10% slower on W1 (its parameters are reloaded across the stores to f)
-  o.fn = k_n * o.delta - g_n * dot(vrel, d) * inv;
+  // overlap rate d(delta)/dt = -(v_rel . d) / |d|
+  o.fn = law.normal_force(o.delta, dot(vrel, d), inv, pd);
   o.F = (o.fn * inv) * d;
   return true;
 }
@@ -78,9 +79,9 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, double k_n, 
 // prefetch_min_particles): their data is cache-resident and the prefetches cost 2-6%.
 constexpr std::size_t kPrefetchAhead = 32;
 
-template <bool kForces, bool kStats, bool kRows, bool kPrefetch>
-ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
-                     const LinearSpringDashpot& law, Vec3* f) {
+template <bool kForces, bool kStats, bool kRows, bool kPrefetch, class Law>
+ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box, const Law law,
+                     Vec3* f) {
   ForceStats st;
   double maxov = 0.0;
   Vec3 shift[27];
@@ -88,14 +89,14 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
   const Vec3 rate = box.strain_rate();
   const Vec3* x = p.position.data();
   const double* r = p.radius.data();
+  const double* im = p.inv_mass.data();
   const std::int32_t* sp = p.species.data();
   const NeighborList::View list = nl.near();  // every touching pair is in it
   const Pair* pairs = list.pairs.data();
   const std::uint8_t* img = list.images.data();
-  const double k_n = law.p.k, g_n = law.p.gamma;
   auto account = [&](std::uint32_t i, std::uint32_t j, const PairForce& pf) {
     ++st.contacts;
-    st.potential += law.potential(pf.delta);
+    st.potential += law.potential(pf.delta, effective_radius(r[i], r[j]));
     st.virial[contact_type(sp[i], sp[j])] += pf.fn * pf.dist;
     maxov = std::max(maxov, pf.delta / std::min(r[i], r[j]));
   };
@@ -119,7 +120,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
         const std::uint32_t j = pairs[k].j;
         const Vec3 d = xi - x[j] + shift[img[k]];
         // relative velocity including the affine field of the deforming box
-        if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], k_n, g_n, pf)) continue;
+        if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], law, PairData{ri, r[j], im[i], im[j]}, pf)) continue;
         if constexpr (kForces) {
           fi += pf.F;
           f[j] -= pf.F;
@@ -136,7 +137,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
       }
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const Vec3 d = x[i] - x[j] + shift[img[k]];
-      if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], k_n, g_n, pf)) continue;
+      if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], law, PairData{r[i], r[j], im[i], im[j]}, pf)) continue;
       if constexpr (kForces) {
         f[i] += pf.F;
         f[j] -= pf.F;
@@ -153,14 +154,18 @@ constexpr double kRowLoopMinPairsPerRow = 4.0;
 
 template <bool kForces, bool kStats>
 ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
-                     const LinearSpringDashpot& law, Vec3* f, bool prefetch) {
+                     const ContactLaw& law, Vec3* f, bool prefetch) {
   const NeighborList::View list = nl.near();
   const bool rows = double(list.pairs.size()) >= kRowLoopMinPairsPerRow * double(list.rows.size());
-  if (prefetch)
-    return rows ? pair_loop<kForces, kStats, true, true>(nl, p, v, box, law, f)
-                : pair_loop<kForces, kStats, false, true>(nl, p, v, box, law, f);
-  return rows ? pair_loop<kForces, kStats, true, false>(nl, p, v, box, law, f)
-              : pair_loop<kForces, kStats, false, false>(nl, p, v, box, law, f);
+  return std::visit(
+      [&](const auto& l) {
+        if (prefetch)
+          return rows ? pair_loop<kForces, kStats, true, true>(nl, p, v, box, l, f)
+                      : pair_loop<kForces, kStats, false, true>(nl, p, v, box, l, f);
+        return rows ? pair_loop<kForces, kStats, true, false>(nl, p, v, box, l, f)
+                    : pair_loop<kForces, kStats, false, false>(nl, p, v, box, l, f);
+      },
+      law);
 }
 
 }  // namespace
@@ -178,7 +183,7 @@ void System::add_contact_forces(const Vec3* v) {
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
       (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
     sort_due_ = true;
-  const LinearSpringDashpot law(material);
+  const ContactLaw& law = contact_law();
   Vec3* f = particles.force.data();
   if (stats_requested_) {
     stats_ = pair_loop<true, true>(*nlist_, particles, v, box, law, f, prefetch());
@@ -194,8 +199,8 @@ const ForceStats& System::stats() const {
   if (!stats_valid_) {
     // measured from the current state by a separate pass (same list, same positions; the
     // dashpot part of the virial uses the current velocities)
-    stats_ = pair_loop<false, true>(*nlist_, particles, particles.velocity.data(), box, LinearSpringDashpot(material),
-                                    nullptr, prefetch());
+    stats_ = pair_loop<false, true>(*nlist_, particles, particles.velocity.data(), box, contact_law(), nullptr,
+                                    prefetch());
     stats_valid_ = true;
   }
   return stats_;
@@ -215,16 +220,54 @@ double System::solid_volume() const {
 }
 
 double System::min_contact_duration() const {
-  // the two lightest particles form the pair with the smallest reduced mass
-  double m1 = INFINITY, m2 = INFINITY;
-  for (double im : particles.inv_mass) {
-    const double m = 1.0 / im;
-    if (m < m1) { m2 = m1; m1 = m; }
-    else if (m < m2) m2 = m;
+  if (particles.size() == 0) throw std::logic_error("system has no particles");
+  const ContactLaw law = contact_law();
+  if (std::holds_alternative<LinearSpringDashpot>(law)) {
+    // t_c falls with the reduced mass alone: the two lightest particles form the shortest pair
+    double m1 = INFINITY, m2 = INFINITY;
+    for (double im : particles.inv_mass) {
+      const double m = 1.0 / im;
+      if (m < m1) { m2 = m1; m1 = m; }
+      else if (m < m2) m2 = m;
+    }
+    if (!std::isfinite(m2)) m2 = m1;
+    return std::get<LinearSpringDashpot>(law).contact_duration(Material::reduced_mass(m1, m2));
   }
-  if (!std::isfinite(m1)) throw std::logic_error("system has no particles");
-  if (!std::isfinite(m2)) m2 = m1;
-  return material.contact_duration(Material::reduced_mass(m1, m2));
+  // Other laws also depend on the radii: the shortest over every pair of the distinct
+  // (radius, mass) classes (a bidisperse packing has two; beyond 64 classes, a lower bound from
+  // the extremes: the lightest reduced mass with the stiffest geometry).
+  std::vector<std::pair<double, double>> cls;  // (radius, mass)
+  bool many = false;
+  for (std::size_t i = 0; i < particles.size() && !many; ++i) {
+    const std::pair<double, double> c{particles.radius[i], 1.0 / particles.inv_mass[i]};
+    if (std::find(cls.begin(), cls.end(), c) == cls.end()) cls.push_back(c);
+    many = cls.size() > 64;
+  }
+  return with_law(law, [&](const auto& l) {
+    if (many) {
+      const auto [rmin, rmax] = std::minmax_element(particles.radius.begin(), particles.radius.end());
+      const double mmin = 1.0 / *std::max_element(particles.inv_mass.begin(), particles.inv_mass.end());
+      return l.contact_duration(0.5 * mmin, 0.5 * *rmax, *rmin) * std::sqrt(std::sqrt(*rmin / *rmax));
+    }
+    double t = INFINITY;
+    for (std::size_t a = 0; a < cls.size(); ++a)
+      for (std::size_t b = a; b < cls.size(); ++b)
+        t = std::min(t, l.contact_duration(Material::reduced_mass(cls[a].second, cls[b].second),
+                                           effective_radius(cls[a].first, cls[b].first),
+                                           std::min(cls[a].first, cls[b].first)));
+    return t;
+  });
+}
+
+const ContactLaw& System::contact_law() const {
+  if (!(material == law_material_)) {
+    if (material.law != law_material_.law)
+      throw std::logic_error("System: material.law changed from \"" + law_material_.law + "\" to \"" + material.law +
+                             "\" after the system was built");
+    law_ = make_contact_law(material);
+    law_material_ = material;
+  }
+  return law_;
 }
 
 double System::default_time_step(double fraction) const { return fraction * min_contact_duration(); }

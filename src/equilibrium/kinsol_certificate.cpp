@@ -86,7 +86,8 @@ struct Problem {
   /// fixed external force per particle (N): the rattler loads minus their mean (empty: none)
   std::vector<Vec3> load;
   std::string last_error;
-  // matrix-free Jacobian: per bond n, (k + g)/k and g/k with g = f/l, at the current iterate
+  // matrix-free Jacobian: per bond n, (k_c + g)/k and g/k with g = f/l and k_c the law's
+  // tangent stiffness, k = ContactNetwork::stiffness, at the current iterate
   struct Lin {
     Vec3 n;
     double a, g;
@@ -117,13 +118,19 @@ struct Problem {
   void linearise(const double* y) {
     unpack(y);
     const double k = net->stiffness;
+    const bool linear = std::holds_alternative<LinearSpringDashpot>(net->law);
     lin.resize(net->bonds.size());
     for (std::size_t c = 0; c < lin.size(); ++c) {
       const auto& b = net->bonds[c];
       const Vec3 d = b.d0 + u[b.a] - u[b.b];
       const double l = norm(d);
-      const double g = (b.rest - l) / l;  // f / (k l)
-      lin[c] = {d / l, 1.0 + g, g};
+      if (linear) {  // k_c = k: written so, the rounding of the linear law's certificates stays
+        const double g = (b.rest - l) / l;  // f / (k l)
+        lin[c] = {d / l, 1.0 + g, g};
+      } else {
+        const double g = net->force(b, b.rest - l) / (k * l);
+        lin[c] = {d / l, net->contact_stiffness(b, b.rest - l) / k + g, g};
+      }
     }
   }
   /// out = (H / k) v for the reduced (pinned) vectors.
@@ -137,7 +144,7 @@ struct Problem {
       const auto& b = net->bonds[c];
       const Lin& L = lin[c];
       const Vec3 dv = at(b.a) - at(b.b);
-      // K_c / k = (1 + g) n n^T - g I
+      // K_c / k = (k_c / k + g) n n^T - g I
       const Vec3 t = (L.a * dot(L.n, dv)) * L.n - L.g * dv;
       if (b.a != 0)
         for (int q = 0; q < 3; ++q) out[3 * (b.a - 1) + q] += t[q];
@@ -474,8 +481,10 @@ Certificate certify_impl(const Snapshot& s, double kinetic_energy, const Certifi
   double epot = 0.0;
   {
     auto det = make_detector(opt.detector);
-    for (const auto& ct : find_contacts(*det, s.box, xw, s.radius))
-      epot += 0.5 * s.material.stiffness * ct.overlap * ct.overlap;
+    with_law(net.law, [&](const auto& law) {
+      for (const auto& ct : find_contacts(*det, s.box, xw, s.radius))
+        epot += law.potential(ct.overlap, effective_radius(s.radius[ct.i], s.radius[ct.j]));
+    });
   }
   c.kinetic_ratio = kinetic_energy > 0 ? (epot > 0 ? kinetic_energy / epot : INFINITY) : 0.0;
 

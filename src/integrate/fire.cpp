@@ -13,11 +13,13 @@
 namespace granmix {
 
 namespace {
-/// Sets gamma = gamma_b = 0 and a zero strain rate for the lifetime of the guard.
+/// Switches every dashpot off (the contact law's, gamma_b) and sets a zero strain rate for the
+/// lifetime of the guard.
 class ElasticOnly {
  public:
   explicit ElasticOnly(System& s) : s_(s), m_(s.material), rate_(s.box.strain_rate()) {
-    s_.material.viscosity = 0.0;
+    s_.material.viscosity = 0.0;          // linear law
+    s_.material.hertz_restitution = 1.0;  // Hertz law
     s_.material.background_viscosity = 0.0;
     s_.box.set_strain_rate({0, 0, 0});
   }
@@ -40,15 +42,28 @@ double max_force(const System& sys) {
   return std::sqrt(m2);
 }
 
-/// <|f_c|> = k <delta> over the pairs of the neighbour list that overlap.
-std::pair<double, std::size_t> mean_contact_force(System& sys) {
-  double s = 0.0;
-  std::size_t c = 0;
-  for_each_overlap(sys, [&](const Overlap& o) {
-    s += o.overlap;
-    ++c;
+/// Mean elastic contact force <|f_c|> and mean overlap <delta> over the pairs of the
+/// neighbour list that overlap, and their count.
+struct ContactMeans {
+  double force = 0.0, overlap = 0.0;
+  std::size_t count = 0;
+};
+ContactMeans contact_means(System& sys) {
+  ContactMeans m;
+  with_law(sys.contact_law(), [&](const auto& law) {
+    for_each_overlap(sys, [&](const Overlap& o) {
+      m.force += law.elastic_force(o.overlap, o.r_eff);
+      m.overlap += o.overlap;
+      ++m.count;
+    });
   });
-  return {c ? sys.material.stiffness * s / double(c) : 0.0, c};
+  if (m.count) {
+    // the linear law: k sum(delta) / count, as before the law became an interface (same rounding)
+    if (const auto* lin = std::get_if<LinearSpringDashpot>(&sys.contact_law())) m.force = lin->elastic_force(m.overlap);
+    m.force /= double(m.count);
+    m.overlap /= double(m.count);
+  }
+  return m;
 }
 }  // namespace
 
@@ -57,9 +72,20 @@ ForceResidual elastic_force_residual(System& sys) {
   sys.compute_forces();
   ForceResidual r;
   r.max_force = max_force(sys);
-  std::tie(r.mean_force, r.contacts) = mean_contact_force(sys);
+  const ContactMeans m = contact_means(sys);
+  r.mean_force = m.force;
+  r.contacts = m.count;
   return r;
 }
+
+namespace {
+/// The shortest collision with every mass m: two of the largest spheres (the stiffest geometry).
+double uniform_mass_duration(const System& sys, double m) {
+  const auto& r = sys.particles.radius;
+  const double r_max = r.empty() ? 0.0 : *std::max_element(r.begin(), r.end());
+  return with_law(sys.contact_law(), [&](const auto& l) { return l.contact_duration(0.5 * m, 0.5 * r_max, r_max); });
+}
+}  // namespace
 
 FireResult fire_relax(System& sys, const FireOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -73,7 +99,7 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
   double m_max = 0.0;
   for (double im : p.inv_mass) m_max = std::max(m_max, 1.0 / im);
   const double dt0 = opt.dt0 > 0 ? opt.dt0
-                     : opt.uniform_mass ? sys.material.contact_duration(0.5 * m_max) / 50.0
+                     : opt.uniform_mass ? uniform_mass_duration(sys, m_max) / 50.0
                                         : sys.default_time_step();
   const double uniform_im = 1.0 / m_max;
   const double r_min = n ? *std::min_element(p.radius.begin(), p.radius.end()) : 0.0;
@@ -84,23 +110,24 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
   FireResult res;
   for (auto& v : p.velocity) v = {};
   sys.compute_forces();
-  double fmean = mean_contact_force(sys).first;
+  ContactMeans means = contact_means(sys);
+  double fmean = means.force;
   std::int64_t step = 0;
   for (;; ++step) {
     // convergence check on the forces of the current positions
     const double fmax = max_force(sys);
-    if (step % std::max(1, opt.mean_force_every) == 0) fmean = mean_contact_force(sys).first;
+    if (step % std::max(1, opt.mean_force_every) == 0) fmean = (means = contact_means(sys)).force;
     double resid = fmean > 0 ? fmax / fmean : (fmax > 0 ? INFINITY : 0.0);
     if (resid < opt.residual_tol) {  // confirm with a fresh mean force
-      fmean = mean_contact_force(sys).first;
+      fmean = (means = contact_means(sys)).force;
       resid = fmean > 0 ? fmax / fmean : (fmax > 0 ? INFINITY : 0.0);
     }
     if (opt.observer && opt.observe_every > 0 && step % opt.observe_every == 0) opt.observer(step, resid);
     res.residual = resid;
     res.max_force = fmax;
     res.mean_force = fmean;
-    if (!(fmean > opt.unjammed_overlap * r_min * sys.material.stiffness)) {
-      res.unjammed = true;  // <delta> = <|f_c|> / k below the floor, or no contact at all
+    if (!(means.overlap > opt.unjammed_overlap * r_min)) {
+      res.unjammed = true;  // <delta> below the floor, or no contact at all
       break;
     }
     if (resid < opt.residual_tol) {
@@ -151,7 +178,7 @@ FireResult fire_relax(System& sys, const FireOptions& opt) {
   if (fmean > 0)
     res.precision_floor = std::numeric_limits<double>::epsilon() *
                           std::max({sys.box.lengths().x, sys.box.lengths().y, sys.box.lengths().z}) /
-                          (fmean / sys.material.stiffness);
+                          means.overlap;
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

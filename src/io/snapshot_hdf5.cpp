@@ -683,6 +683,11 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
     get("stiffness", s.material.stiffness);
     get("viscosity", s.material.viscosity);
     get("background_viscosity", s.material.background_viscosity);
+    // the contact law (absent in files written before laws were recorded: the linear law)
+    if (has_attr(g, "law")) s.material.law = read_string_attr(src, g, "law", "/material law");
+    get("hertz_stiffness", s.material.hertz_stiffness);
+    get("hertz_restitution", s.material.hertz_restitution);
+    get("hertz_max_overlap", s.material.hertz_max_overlap);
   }
   if (H5Lexists(f, "state", H5P_DEFAULT) > 0) {
     check_link_target(src, f, "state", "/state");
@@ -813,6 +818,12 @@ void write_snapshot(const std::string& path, const Snapshot& s) {
       write_attr_double(path, g, "stiffness", &s.material.stiffness, 1);
       write_attr_double(path, g, "viscosity", &s.material.viscosity, 1);
       write_attr_double(path, g, "background_viscosity", &s.material.background_viscosity, 1);
+      write_attr_string(path, g, "law", s.material.law);
+      if (s.material.law == "hertz") {
+        write_attr_double(path, g, "hertz_stiffness", &s.material.hertz_stiffness, 1);
+        write_attr_double(path, g, "hertz_restitution", &s.material.hertz_restitution, 1);
+        write_attr_double(path, g, "hertz_max_overlap", &s.material.hertz_max_overlap, 1);
+      }
       close_group(path, g, "/material");
     }
     {

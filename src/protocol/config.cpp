@@ -1,5 +1,7 @@
 #include "granmix/config.hpp"
 
+#include "granmix/contact_law.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -140,10 +142,18 @@ std::vector<ConfigKey> make_keys() {
               "seed of the random gas (positions, species order, velocities)"),
 
       number("material", "density", GM_FIELD(material.density), closed(1, 1e5), "kg/m^3", "rho, of both species"),
+      choice("material", "law", GM_FIELD(material.law), contact_law_names(),
+             "normal contact law: linear (spring-dashpot, the paper's) or hertz (Hertz with Tsuji's dashpot)"),
       number("material", "stiffness", GM_FIELD(material.stiffness), closed(1e-3, 1e15), "kg/s^2",
-             "k, normal spring of the linear contact"),
+             "k, normal spring of the linear law"),
       number("material", "viscosity", GM_FIELD(material.viscosity), closed(0, 1e12), "kg/s",
-             "gamma, normal dashpot; every contact underdamped (gamma^2 < 4 k m_ij)"),
+             "gamma, normal dashpot of the linear law; every contact underdamped (gamma^2 < 4 k m_ij)"),
+      number("material", "hertz_stiffness", GM_FIELD(material.hertz_stiffness), closed(1, 1e16), "Pa",
+             "k_h of the hertz law, f = k_h sqrt(r_eff) delta^(3/2); k_h = (4/3) E*"),
+      number("material", "hertz_restitution", GM_FIELD(material.hertz_restitution), closed(0.05, 1), "",
+             "e of the hertz law, the same at every impact speed (Tsuji's dashpot)"),
+      number("material", "hertz_max_overlap", GM_FIELD(material.hertz_max_overlap), closed(1e-4, 0.5), "",
+             "hertz law: largest overlap / smaller radius; sets dt (the stiffest contact) and stops a run beyond it"),
       number("material", "background_viscosity", GM_FIELD(material.background_viscosity), closed(0, 1e12), "kg/s",
              "gamma_b, drag -gamma_b v on every particle"),
 
@@ -401,7 +411,7 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
   const Material& mat = c.material;
   const double mb = mat.mass(m.r_a * ratio);
   const double mij = Material::reduced_mass(mb, mb);  // the lightest pair, the first to overdamp
-  if (!(mat.viscosity * mat.viscosity < 4.0 * mat.stiffness * mij))
+  if (mat.law == LinearSpringDashpot::name && !(mat.viscosity * mat.viscosity < 4.0 * mat.stiffness * mij))
     bad("material.viscosity = " + num(mat.viscosity) + " kg/s: overdamps the contact of two B spheres (" + nb +
         "): must be below 2 sqrt(k m_BB) = " + approx(2.0 * std::sqrt(mat.stiffness * mij)) + " kg/s");
   const auto& p = c.protocol;

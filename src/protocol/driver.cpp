@@ -21,15 +21,17 @@ StaticResidual static_residual(System& sys) {
   std::vector<Vec3> f(n);
   double fsum = 0.0;
   std::size_t nc = 0;
-  const double k = sys.material.stiffness;
-  for (const auto& o : ov) {
-    if (!keep[o.i] || !keep[o.j]) continue;
-    const Vec3 F = (k * o.overlap / o.l) * o.d;
-    f[o.i] += F;
-    f[o.j] -= F;
-    fsum += k * o.overlap;
-    ++nc;
-  }
+  with_law(sys.contact_law(), [&](const auto& law) {
+    for (const auto& o : ov) {
+      if (!keep[o.i] || !keep[o.j]) continue;
+      const double fn = law.elastic_force(o.overlap, o.r_eff);
+      const Vec3 F = (fn / o.l) * o.d;
+      f[o.i] += F;
+      f[o.j] -= F;
+      fsum += fn;
+      ++nc;
+    }
+  });
   StaticResidual r;
   r.contacts = nc;
   r.mean_contact_force = nc ? fsum / double(nc) : 0.0;
@@ -44,8 +46,10 @@ std::array<double, 3> elastic_pressure_by_type(System& sys) {
   sys.neighbor_list().update(sys.box, sys.particles);
   const auto& sp = sys.particles.species;
   std::array<double, 3> w{0, 0, 0};
-  for_each_overlap(sys, [&](const Overlap& o) {
-    w[contact_type(sp[o.i], sp[o.j])] += sys.material.stiffness * o.overlap * o.l;
+  with_law(sys.contact_law(), [&](const auto& law) {
+    for_each_overlap(sys, [&](const Overlap& o) {
+      w[contact_type(sp[o.i], sp[o.j])] += law.elastic_force(o.overlap, o.r_eff) * o.l;
+    });
   });
   const double s = 1.0 / (3.0 * sys.box.volume());
   for (auto& x : w) x *= s;
@@ -64,8 +68,10 @@ void Driver::check_and_sample(const std::string& stage, double fraction) {
   const ForceStats& st = sys_.stats();
   std::string cause;
   if (!std::isfinite(ke) || !std::isfinite(st.potential)) cause = "non-finite energy";
-  else if (st.max_overlap_ratio > 0.5)
-    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius";
+  else if (const double lim = with_law(sys_.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
+           st.max_overlap_ratio > lim)
+    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius (the law's bound: " +
+            std::to_string(lim) + ")";
   if (!cause.empty()) {
     std::ostringstream os;
     os << "unstable dynamics in stage '" << stage << "' at t = " << sys_.time << " s (step " << sys_.step

@@ -6,10 +6,10 @@
 namespace granmix {
 
 void PVRecorder::sample(const System& sys, const std::string& stage, double) {
-  const double k = sys.material.stiffness;
   rows.push_back({stage, sys.time, sys.volume_fraction(), sys.pressure(), 0.0, sys.kinetic_energy(),
                   sys.stats().potential, double(sys.stats().contacts)});
-  rows.back().p_n = 2.0 * r_a * rows.back().P / k;
+  const double P = rows.back().P;
+  rows.back().p_n = with_law(sys.contact_law(), [&](const auto& law) { return law.reduced(P, r_a); });
 }
 
 const char* PVRecorder::header() { return "stage,time,nu,P,p_n,kinetic_energy,potential_energy,contacts\n"; }

@@ -157,7 +157,8 @@ json perturbation_modulus(const Stages& st, const Snapshot& relaxed, double dnu_
   double nr1 = 0;
   const RelaxResult r1 = st.relax(d, "perturb " + tag, nr1);
   const auto p1 = elastic_pressure_by_type(sys);
-  const double scale = 2.0 * reference_radius_A(relaxed.radius, relaxed.species) / sys.material.stiffness * nu / dnu;
+  const double rA = reference_radius_A(relaxed.radius, relaxed.species);
+  const double scale = with_law(sys.contact_law(), [&](const auto& law) { return law.reduced(1.0, rA); }) * nu / dnu;
   json out;
   double sum = 0.0;
   for (int t = 0; t < 3; ++t) {

@@ -130,11 +130,16 @@ TEST(ContactLaw, LinearSpringDashpot) {
   m.stiffness = 2e8;
   m.viscosity = 0.5;
   const LinearSpringDashpot law(m);
-  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, 0), 2e3);
-  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, 4.0), 2e3 + 2.0);
-  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, -4.0), 2e3 - 2.0);
+  const PairData pd{1e-3, 1e-3, 1.0, 1.0};
+  // normal_force(delta, v_rel . d, 1/|d|): d(delta)/dt = -(v_rel . d)/|d|
+  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, 0, 1.0, pd), 2e3);
+  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, -8.0, 0.5, pd), 2e3 + 2.0);
+  EXPECT_DOUBLE_EQ(law.normal_force(1e-5, 4.0, 1.0, pd), 2e3 - 2.0);
+  EXPECT_DOUBLE_EQ(law.elastic_force(1e-5), 2e3);
   EXPECT_DOUBLE_EQ(law.potential(1e-5), 0.5 * 2e8 * 1e-10);
   EXPECT_DOUBLE_EQ(law.stiffness(), 2e8);
+  EXPECT_DOUBLE_EQ(law.reduced(1e5, 1e-3), 2.0 * 1e-3 * 1e5 / 2e8);
+  EXPECT_EQ(law.elastic_only().gamma, 0.0);
 }
 
 TEST(Particles, PermuteMovesEveryField) {

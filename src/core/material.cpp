@@ -1,0 +1,66 @@
+// Material checks and the law-aware contact duration; the law registry (contact_law.hpp).
+#include "granmix/material.hpp"
+
+#include <algorithm>
+
+#include "granmix/contact_law.hpp"
+
+namespace granmix {
+
+namespace {
+template <std::size_t I = 0>
+ContactLaw law_by_name(const Material& m) {
+  if constexpr (I == std::variant_size_v<ContactLaw>) {
+    std::string names;
+    for (const auto& n : contact_law_names()) names += (names.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("material.law = \"" + m.law + "\": not a contact law (known: " + names + ")");
+  } else {
+    using Law = std::variant_alternative_t<I, ContactLaw>;
+    if (m.law == Law::name) return ContactLaw(std::in_place_index<I>, Law(m));
+    return law_by_name<I + 1>(m);
+  }
+}
+template <std::size_t... I>
+std::vector<std::string> names_of(std::index_sequence<I...>) {
+  return {std::variant_alternative_t<I, ContactLaw>::name...};
+}
+}  // namespace
+
+ContactLaw make_contact_law(const Material& material) { return law_by_name(material); }
+
+std::vector<std::string> contact_law_names() {
+  return names_of(std::make_index_sequence<std::variant_size_v<ContactLaw>>{});
+}
+
+double Material::contact_duration(double ri, double rj) const {
+  const double mij = reduced_mass(mass(ri), mass(rj));
+  return with_law(make_contact_law(*this), [&](const auto& law) {
+    return law.contact_duration(mij, effective_radius(ri, rj), std::min(ri, rj));
+  });
+}
+
+void Material::validate() const {
+  auto check = [](const char* name, double v, bool positive, const char* unit) {
+    if (std::isfinite(v) && (positive ? v > 0 : v >= 0)) return;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "material: %s = %g %s: must be a finite number %s", name, v, unit,
+                  positive ? "> 0" : ">= 0");
+    throw std::invalid_argument(buf);
+  };
+  check("density", density, true, "kg/m^3");
+  check("stiffness", stiffness, true, "kg/s^2");
+  check("viscosity", viscosity, false, "kg/s");
+  check("background_viscosity", background_viscosity, false, "kg/s");
+  const auto names = contact_law_names();
+  if (std::find(names.begin(), names.end(), law) == names.end()) (void)make_contact_law(*this);  // throws, naming it
+  if (law == HertzTsuji::name) {
+    check("hertz_stiffness", hertz_stiffness, true, "Pa");
+    check("hertz_max_overlap", hertz_max_overlap, true, "");
+    if (!(hertz_restitution > 0 && hertz_restitution <= 1))
+      throw std::invalid_argument("material: hertz_restitution = " + std::to_string(hertz_restitution) + ": must be in (0, 1]");
+    if (!(hertz_max_overlap < 1))
+      throw std::invalid_argument("material: hertz_max_overlap = " + std::to_string(hertz_max_overlap) + ": must be < 1");
+  }
+}
+
+}  // namespace granmix
