@@ -239,6 +239,18 @@ TEST(SnapshotIO, RoundTrip) {
   EXPECT_EQ(r.stage, "test");
   EXPECT_DOUBLE_EQ(r.material.stiffness, 5e8);
   EXPECT_DOUBLE_EQ(r.material.viscosity, 0.5);
+  EXPECT_EQ(r.material.law, "linear");
+  // the contact law and its parameters are recorded, and a file read back uses them
+  in.material.law = "hertz";
+  in.material.hertz_stiffness = 3e12;
+  in.material.hertz_restitution = 0.7;
+  in.material.hertz_max_overlap = 0.02;
+  write_snapshot(p, in);
+  const Snapshot h = read_snapshot(p);
+  EXPECT_EQ(h.material.law, "hertz");
+  EXPECT_EQ(h.material.hertz_stiffness, 3e12);
+  EXPECT_EQ(h.material.hertz_restitution, 0.7);
+  EXPECT_EQ(h.material.hertz_max_overlap, 0.02);
   std::filesystem::remove(p);
 }
 

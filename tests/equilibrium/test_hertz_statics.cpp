@@ -1,0 +1,135 @@
+// Statics of the Hertz law through the generic network code: the stiffness matrix with the
+// law's tangent (3/2) K delta^{1/2} and the prestress term against finite differences of the
+// forces; the KINSOL certificate on a FIRE-relaxed Hertz packing; the linear-response bulk
+// modulus against the frozen-contact Newton finite difference (exact) and the paper's
+// perturbation (compress, FIRE-relax, dP; contacts may change: approximate).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "eq_helpers.hpp"
+#include "granmix/equilibrium.hpp"
+#include "granmix/fire.hpp"
+#include "granmix/linear_response.hpp"
+
+using namespace granmix;
+using namespace granmix::eqtest;
+
+namespace {
+
+Snapshot hertz_overlapping(double nu, std::uint64_t seed) {
+  Snapshot s = random_overlapping(100, 100, 0.7, nu, seed);
+  s.material.law = "hertz";
+  s.material.hertz_restitution = 0.9;
+  s.material.hertz_max_overlap = 0.3;  // the random start overlaps a lot; FIRE removes it
+  return s;
+}
+
+/// FIRE to `tol` from a random overlapping Hertz state.
+Snapshot hertz_jammed(double nu, std::uint64_t seed, double tol = 1e-9) {
+  System sys(hertz_overlapping(nu, seed));
+  FireOptions fo;
+  fo.residual_tol = tol;
+  const FireResult fr = fire_relax(sys, fo);
+  EXPECT_TRUE(fr.converged) << "FIRE: residual " << fr.residual << " after " << fr.steps << " steps";
+  EXPECT_FALSE(fr.unjammed);
+  return sys.snapshot();
+}
+
+const Snapshot& hertz_state() {
+  static const Snapshot s = hertz_jammed(0.70, 11);
+  return s;
+}
+
+}  // namespace
+
+TEST(HertzStatics, StiffnessMatrixMatchesFiniteDifferences) {
+  const Snapshot s = hertz_overlapping(0.72, 3);
+  const ContactNetwork net = build_contact_network(s);
+  ASSERT_GE(net.size(), 40u);
+  ASSERT_TRUE(std::holds_alternative<HertzTsuji>(net.law));
+  const double dbar = net.mean_overlap();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<Vec3> u(net.size());
+  for (auto& v : u) v = {0.1 * dbar * U(rng), 0.1 * dbar * U(rng), 0.1 * dbar * U(rng)};
+  const Eigen::MatrixXd H = Eigen::MatrixXd(stiffness_matrix(net, u));
+  const std::size_t n = net.size();
+  const double h = 1e-5 * dbar;
+  std::vector<Vec3> Fp(n), Fm(n);
+  double maxerr = 0.0;
+  const double maxH = H.cwiseAbs().maxCoeff();
+  for (std::size_t p = 0; p < n; ++p)
+    for (int c = 0; c < 3; ++c) {
+      std::vector<Vec3> up = u, um = u;
+      up[p][c] += h;
+      um[p][c] -= h;
+      network_forces(net, up, Fp);
+      network_forces(net, um, Fm);
+      for (std::size_t q = 0; q < n; ++q)
+        for (int d = 0; d < 3; ++d)
+          maxerr = std::max(maxerr, std::abs(-(Fp[q][d] - Fm[q][d]) / (2 * h) - H(3 * q + d, 3 * p + c)));
+    }
+  EXPECT_LT(maxerr / maxH, 1e-6);
+  EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff() / maxH, 1e-14);
+}
+
+TEST(HertzStatics, CertificatePassesOnAFireRelaxedPacking) {
+  CertificateOptions o;
+  const Certificate c = certify_equilibrium(hertz_state(), o);
+  EXPECT_TRUE(c.passes) << c.reason;
+  EXPECT_TRUE(c.converged);
+  EXPECT_LT(c.residual_after, 1e-11);
+  EXPECT_GT(c.non_rattlers, 150u);
+  std::printf("Hertz FIRE-relaxed N=%zu (%zu non-rattlers, %zu contacts): residual %.2e -> %.2e in %ld iterations\n",
+              c.particles, c.non_rattlers, c.contacts, c.residual_before, c.residual_after, c.iterations);
+}
+
+TEST(HertzStatics, LinearResponseMatchesFrozenContactNewtonAndThePerturbation) {
+  const Snapshot& s = hertz_state();
+  const ContactNetwork net = build_contact_network(s);
+  const double rA = reference_radius_A(s.radius, s.species);
+  const BulkModulus K = linear_bulk_modulus(net, rA);
+  ASSERT_TRUE(K.ok) << K.message;
+  EXPECT_LT(K.K, 0.9 * K.K_affine);
+  EXPECT_NEAR(K.K_energy / K.K - 1, 0, 1e-6);
+  // frozen contacts, strained by +-eps and re-balanced by Newton: exact up to O(eps^2)
+  const double eps = 1e-7;
+  double Pp = 0, Pm = 0;
+  for (int sgn : {+1, -1}) {
+    const ContactNetwork sn = scaled_network(net, std::exp(sgn * eps));
+    NewtonOptions no;
+    no.ftol = 1e-13;
+    const NewtonResult nr = solve_force_balance(sn, no);
+    ASSERT_TRUE(nr.converged) << nr.flag_name << " " << nr.message;
+    const auto P = network_pressure(sn, nr.u);
+    (sgn > 0 ? Pp : Pm) = P[0] + P[1] + P[2];
+  }
+  const double Kfd = -(Pp - Pm) / (6 * eps) / s.material.hertz_stiffness;  // K' / k_h
+  EXPECT_NEAR(K.K / Kfd - 1, 0, 1e-4);
+  // the paper's perturbation: d nu = 1.5e-4 each way, FIRE, K = nu dP/dnu / k_h
+  const double nu0 = s.radius.empty() ? 0 : [&] {
+    double v = 0;
+    for (double r : s.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    return v / s.box.volume();
+  }();
+  const double dnu = 1.5e-4;
+  double P[2];
+  for (int side = 0; side < 2; ++side) {
+    System sys(s);
+    const double f = std::cbrt(nu0 / (nu0 + (side == 0 ? dnu : -dnu)));
+    sys.scale_box({f, f, f});
+    FireOptions fo;
+    fo.residual_tol = 1e-10;
+    const FireResult fr = fire_relax(sys, fo);
+    ASSERT_TRUE(fr.converged);
+    P[side] = sys.pressure();
+  }
+  const double Kpert = nu0 * (P[0] - P[1]) / (2 * dnu) / s.material.hertz_stiffness;
+  std::printf("Hertz nu=%.3f, p = P/k_h = %.3e: K linear response %.6e, frozen Newton %.6e, perturbation %.6e "
+              "(rel. %.2e), affine %.6e\n",
+              nu0, K.P / s.material.hertz_stiffness, K.K, Kfd, Kpert, Kpert / K.K - 1, K.K_affine);
+  EXPECT_NEAR(Kpert / K.K - 1, 0, 0.03);
+}
