@@ -3,6 +3,7 @@
 // A law is a small value type (HOOMD-blue's evaluator style) with these members, all inline:
 //
 //   static constexpr const char* name;                       // material.law value
+//   static constexpr double pressure_exponent;  // p ~ (nu - nu_c)^a near jamming (f ~ delta^a)
 //   double normal_force(double delta, double vn, double inv_dist, const PairData& p) const;
 //       total normal force (N, > 0 repulsive) of a touching pair: overlap delta > 0 (m),
 //       vn = v_rel . d (m^2/s, d = x_i - x_j, |d| = 1 / inv_dist), so the overlap rate is

@@ -16,7 +16,7 @@ struct Material {
   double viscosity = 1.0;              ///< gamma, kg/s (linear law: normal dashpot; a plain force coefficient)
   double hertz_stiffness = 1.0e13;     ///< k_h, Pa (Hertz law: f = k_h sqrt(r_eff) delta^{3/2}; (4/3) E*)
   double hertz_restitution = 0.98;     ///< e (Hertz law: constant restitution of the Tsuji dashpot)
-  double hertz_max_overlap = 0.05;     ///< Hertz law: delta_max / min(r_i, r_j), sets dt and the instability bound
+  double hertz_max_overlap = 0.2;     ///< Hertz law: delta_max / min(r_i, r_j), sets dt and the instability bound
   double background_viscosity = 0.1;   ///< gamma_b, kg/s (force -gamma_b v on every particle)
 
   double mass(double radius) const { return density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }

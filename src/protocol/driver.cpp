@@ -66,17 +66,27 @@ Driver::Driver(System& sys, double dt, double sample_every, std::unique_ptr<Step
 void Driver::check_and_sample(const std::string& stage, double fraction) {
   const double ke = sys_.kinetic_energy();
   const ForceStats& st = sys_.stats();
-  std::string cause;
-  if (!std::isfinite(ke) || !std::isfinite(st.potential)) cause = "non-finite energy";
-  else if (const double lim = with_law(sys_.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
-           st.max_overlap_ratio > lim)
-    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius (the law's bound: " +
-            std::to_string(lim) + ")";
+  std::string cause, cure;
+  const double lim = with_law(sys_.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
+  if (!std::isfinite(ke) || !std::isfinite(st.potential)) {
+    cause = "non-finite energy";
+  } else if (st.max_overlap_ratio > lim) {
+    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius";
+    // the Hertz law's time step is that of a contact at its overlap bound: beyond it, raise the
+    // bound (dt follows); the linear law's bound is a sign of a too large dt
+    if (sys_.material.law == HertzTsuji::name)
+      cure = " beyond material.hertz_max_overlap = " + std::to_string(lim) +
+             ", for which dt was chosen: raise material.hertz_max_overlap (dt follows) or lower the density";
+  }
   if (!cause.empty()) {
     std::ostringstream os;
     os << "unstable dynamics in stage '" << stage << "' at t = " << sys_.time << " s (step " << sys_.step
-       << "): " << cause << "; the time step dt = " << dt_ << " s is too large for this state: try dt <= "
-       << 0.5 * dt_ << " s (protocol.dt_fraction halved)";
+       << "): " << cause;
+    if (!cure.empty())
+      os << cure;
+    else
+      os << "; the time step dt = " << dt_ << " s is too large for this state: try dt <= " << 0.5 * dt_
+         << " s (protocol.dt_fraction halved)";
     throw InstabilityError(os.str(), 0.5 * dt_, last_good_);
   }
   last_good_ = sys_.snapshot();

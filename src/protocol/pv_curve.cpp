@@ -25,7 +25,8 @@ std::string PVRecorder::rows_csv() const {
 
 std::string PVRecorder::csv() const { return header() + rows_csv(); }
 
-JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double threshold) {
+JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double threshold, double exponent) {
+  auto y_of = [exponent](double p_n) { return exponent == 1.0 ? p_n : std::pow(std::max(p_n, 0.0), 1.0 / exponent); };
   double nu_thr = NAN;
   const PVRecorder::Row* prev = nullptr;
   const PVRecorder::Row* first = nullptr;
@@ -34,11 +35,12 @@ JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double thre
   for (const auto& r : rows) {
     if (r.stage != "unload") continue;
     if (!first) first = &r;
-    if (std::isnan(nu_thr) && prev && prev->p_n >= threshold && r.p_n < threshold) {
-      const double t = (prev->p_n - threshold) / (prev->p_n - r.p_n);
+    const double y = y_of(r.p_n);
+    if (std::isnan(nu_thr) && prev && y_of(prev->p_n) >= threshold && y < threshold) {
+      const double t = (y_of(prev->p_n) - threshold) / (y_of(prev->p_n) - y);
       nu_thr = prev->nu + t * (r.nu - prev->nu);
     }
-    if (r.p_n > 1e-4 && r.p_n < 2e-3) { sx += r.nu; sy += r.p_n; sxx += r.nu * r.nu; sxy += r.nu * r.p_n; ++n; }
+    if (y > 1e-4 && y < 2e-3) { sx += r.nu; sy += y; sxx += r.nu * r.nu; sxy += r.nu * y; ++n; }
     prev = &r;
   }
   double nu_fit = NAN;
@@ -54,16 +56,16 @@ JammingPoint jamming_point(const std::vector<PVRecorder::Row>& rows, double thre
   if (std::isnan(nu_thr)) {
     if (!first) note << "nu_c: the p-V curve has no sample of the unloading (it is sampled every protocol.pv_every_tc; "
               "lower that or protocol.strain_rate_tc)";
-    else if (first->p_n < threshold)
-      note << "nu_c: p_n = " << first->p_n << " < " << threshold << " already at the first unloading sample (nu = "
+    else if (y_of(first->p_n) < threshold)
+      note << "nu_c: p_n^(1/" << exponent << ") = " << y_of(first->p_n) << " < " << threshold << " already at the first unloading sample (nu = "
            << first->nu << "), so no crossing of the threshold was sampled";
     else
-      note << "nu_c: p_n stayed >= " << threshold << " at every unloading sample (last p_n = " << prev->p_n
+      note << "nu_c: p_n^(1/" << exponent << ") stayed >= " << threshold << " at every unloading sample (last p_n = " << prev->p_n
            << " at nu = " << prev->nu << ")";
   }
   if (std::isnan(nu_fit)) {
     if (!note.str().empty()) note << "; ";
-    if (n < 3) note << "nu_c_fit: " << n << " unloading sample(s) with 1e-4 < p_n < 2e-3 (need 3)";
+    if (n < 3) note << "nu_c_fit: " << n << " unloading sample(s) with 1e-4 < p_n^(1/" << exponent << ") < 2e-3 (need 3)";
     else note << "nu_c_fit: the fitted slope dp_n/dnu = " << b << " is not positive";
   }
   out.note = note.str();

@@ -550,12 +550,13 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     }
     d.deform_to(P.nu_0, rate, "unload");
     // a small or fine-rich packing can jam below nu_0: keep unloading until p_n vanishes
-    auto jam = jamming_point(pv.rows, kJammingThreshold);
+    const double p_exp = with_law(sys.contact_law(), [](const auto& l) { return l.pressure_exponent; });
+    auto jam = jamming_point(pv.rows, kJammingThreshold, p_exp);
     double nu_end = P.nu_0;
     for (double nu = P.nu_0 - 0.005; std::isnan(jam.nu_c) && nu > 0.5; nu -= 0.005) {
       d.deform_to(nu, rate, "unload");
       nu_end = nu;
-      jam = jamming_point(pv.rows, kJammingThreshold);
+      jam = jamming_point(pv.rows, kJammingThreshold, p_exp);
     }
     lap("load_unload_s");
     unloaded = {{"nu_c", jam.nu_c}, {"nu_c_fit", jam.nu_c_fit}, {"steps", d.steps()}, {"dt", d.dt()}};

@@ -145,7 +145,7 @@ TEST(Hertz, TimeStepComesFromTheStiffestReachableContact) {
   s.material = hertz_material(0.9);
   System sys(s);
   const double rB = 0.3 * kRadiusA, mB = s.material.mass(rB);
-  const double k_t = 1.5 * s.material.hertz_stiffness * std::sqrt(0.5 * rB) * std::sqrt(0.05 * rB);
+  const double k_t = 1.5 * s.material.hertz_stiffness * std::sqrt(0.5 * rB) * std::sqrt(s.material.hertz_max_overlap * rB);
   EXPECT_NEAR(sys.min_contact_duration() / (std::numbers::pi * std::sqrt(0.5 * mB / k_t)) - 1, 0, 1e-12);
   EXPECT_NEAR(s.material.contact_duration(rB, rB) / sys.min_contact_duration() - 1, 0, 1e-12);
 }

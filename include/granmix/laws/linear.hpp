@@ -15,6 +15,8 @@ namespace granmix {
 
 struct LinearSpringDashpot {
   static constexpr const char* name = "linear";
+  /// Near jamming the pressure grows as (nu - nu_c)^a with a = the force's power of delta.
+  static constexpr double pressure_exponent = 1.0;
   double k;      ///< kg/s^2 (material.stiffness)
   double gamma;  ///< kg/s (material.viscosity)
 
