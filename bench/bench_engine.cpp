@@ -5,6 +5,7 @@
 //   detect/NB=../<detector>/skin=..   one find_pairs call (what a list rebuild costs), per particle
 //   step/NB=../<detector>/skin=..     one velocity-Verlet step: list check (+ rebuild when due),
 //                                      forces, integration; static packing, gamma_b = 0.1
+//   step_hertz/, compress_hertz/     the same two with material.law = hertz (hgrid, skin 0.4)
 //   compress/NB=../<detector>/skin=.. the same while the box compresses at the protocol's rate
 //                                      (edot_v t_c(AA) = 1e-4, in.protocol) from a relaxed
 //                                      packing at nu_0 = 0.64 (the protocol's loading branch),
@@ -78,9 +79,12 @@ void detect(benchmark::State& st, int nb, std::string det_name, double skin_fact
   st.counters["detector_MiB"] = double(det->memory_bytes()) / (1 << 20);
 }
 
-void step(benchmark::State& st, int nb, std::string det_name, double skin_factor, bool compress) {
+void step(benchmark::State& st, int nb, std::string det_name, double skin_factor, bool compress,
+          const char* law = "linear") {
   // compression starts where the protocol's loading does: a relaxed packing at nu_0 = 0.64
-  const Snapshot& s = compress ? state(nb, 0.64) : state(nb);
+  Snapshot s = compress ? state(nb, 0.64) : state(nb);
+  s.material.law = law;
+  s.material.hertz_max_overlap = 0.5;  // the packings at nu = 0.82 overlap by up to ~0.3 r
   SystemOptions opt;
   opt.detector = det_name;
   opt.skin_factor = skin_factor;
@@ -125,6 +129,16 @@ int main(int argc, char** argv) {
                                    [=](benchmark::State& s) { step(s, nb, d, 0.4, true); })
           ->Unit(benchmark::kMicrosecond);
     }
+  // the Hertz law's cost on the same states (hgrid, skin 0.4 r_min)
+  for (int nb : mixtures) {
+    const std::string tag = "NB=" + std::to_string(nb) + "/hgrid/skin=0.4";
+    benchmark::RegisterBenchmark(("step_hertz/" + tag).c_str(),
+                                 [=](benchmark::State& s) { step(s, nb, "hgrid", 0.4, false, "hertz"); })
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("compress_hertz/" + tag + "/from_nu=0.64").c_str(),
+                                 [=](benchmark::State& s) { step(s, nb, "hgrid", 0.4, true, "hertz"); })
+        ->Unit(benchmark::kMicrosecond);
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

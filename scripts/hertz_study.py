@@ -7,12 +7,14 @@ nu_max = 0.70 (Hertz theory is a small-strain theory: at nu = 0.70 the largest o
 few percent of a radius), then measures per run
   - nu_c, the protocol's jamming density (granmix's own: p_n^(1/a) below 1e-5 on unloading,
     a = the law's pressure exponent), and the free fit below;
-  - the exponent a of p_n = A (nu - nu_c)^a on the unloading branch (pv.csv), fitted with
-    nu_c free (grid over nu_c, least squares in log-log) over 1e-4 < y < 1e-2 with
-    y = p_n^(1/a_law), the overlap-like variable of the law;
-  - K and p at the captured states, and the slope d ln K / d ln p between them.
+  - the exponent a of p_n = A (nu - nu_c)^a through the relaxed (static) states at
+    nu = 0.646 ... 0.70, with nu_c free (grid over nu_c, least squares in log-log), and the
+    same on the dynamic unloading branch (pv.csv) over 1e-4 < y < 1e-2 with y = p_n^(1/a_law);
+  - K and p at the captured states, and the slope d ln K / d ln p through them.
 The jamming density does not depend on the force law; the exponents should be near 1 (linear)
-and 3/2 (Hertz), and K ~ p^0 (linear) against p^(1/3) (Hertz).
+and 3/2 (Hertz), and K ~ p^0 (linear) against p^(1/3) (Hertz) as nu -> nu_c (O'Hern, Silbert,
+Liu & Nagel, PRE 68, 011306 (2003): p ~ (nu - nu_c)^(alpha - 1), K ~ (nu - nu_c)^(alpha - 2)
+for a pair potential ~ delta^alpha).
 
 Writes docs/data/hertz/runs.csv (one row per run) and prints the summary table with the
 commands that made it. Resumable: finished runs are kept (granmix run resumes the others).
@@ -31,7 +33,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 LAWS = ("linear", "hertz")
 EXPONENT = {"linear": 1.0, "hertz": 1.5}
-NU_STATES = [0.66, 0.68, 0.70]
+NU_STATES = [0.646, 0.65, 0.655, 0.66, 0.67, 0.68, 0.69, 0.70]
 
 
 def config(law, seed):
@@ -97,6 +99,21 @@ def exponent_fit(pv_rows, a_law, nu_c_protocol):
     return a_fixed, best[2], best[1]
 
 
+def states_fit(rows):
+    """p_n = A (nu - nu_c)^a through the relaxed states, nu_c free (grid below the lowest)."""
+    pts = [(r["nu"], r["p_n"]) for r in rows]
+    if len(pts) < 4:
+        return math.nan, math.nan
+    nu_lo = min(nu for nu, _ in pts)
+    best = (math.inf, math.nan, math.nan)
+    for k in range(1, 20001):
+        nc = nu_lo - 1e-6 * k
+        _, b, res = linfit([math.log(nu - nc) for nu, _ in pts], [math.log(p) for _, p in pts])
+        if res < best[0]:
+            best = (res, nc, b)
+    return best[2], best[1]
+
+
 def read_csv(path):
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -132,11 +149,14 @@ def main():
         st = read_csv(os.path.join(d, "states.csv"))
         pv = read_csv(os.path.join(d, "pv.csv"))
         nu_c = st[0]["nu_c"]
-        a_fixed, a_free, nu_c_free = exponent_fit(pv, EXPONENT[law], nu_c)
-        st.sort(key=lambda r: r["p_n"])
-        slope = linfit([math.log(r["p_n"]) for r in st], [math.log(r["K"]) for r in st])[1]
-        row = {"law": law, "seed": s, "nu_c": nu_c, "nu_c_free_fit": nu_c_free, "exponent_fixed_nu_c": a_fixed,
-               "exponent_free_nu_c": a_free, "dlnK_dlnp": slope}
+        a_pv, a_pv_free, nu_c_pv = exponent_fit(pv, EXPONENT[law], nu_c)
+        # the relaxed (static) states: p_n = A (nu - nu_c)^a with nu_c free
+        jam = [r for r in st if isinstance(r["p_n"], float) and r["p_n"] > 0]
+        a_st, nu_c_st = states_fit(jam)
+        jam.sort(key=lambda r: r["p_n"])
+        slope = linfit([math.log(r["p_n"]) for r in jam], [math.log(r["K"]) for r in jam])[1]
+        row = {"law": law, "seed": s, "nu_c": nu_c, "nu_c_fit": st[0]["nu_c_fit"], "nu_c_states": nu_c_st,
+               "exponent_states": a_st, "nu_c_pv": nu_c_pv, "exponent_pv": a_pv_free, "dlnK_dlnp": slope}
         for r in sorted(st, key=lambda r: r["nu"]):
             row[f"p_n_{r['nu']:.2f}"] = r["p_n"]
             row[f"K_{r['nu']:.2f}"] = r["K"]
@@ -156,16 +176,17 @@ def main():
         return f"{statistics.mean(vals):.4f} +- {statistics.stdev(vals) / math.sqrt(len(vals)):.4f}"
 
     print(f"\n{a.seeds} seeds per law; mean +- standard error")
-    print("| law | nu_c (protocol) | nu_c (free fit) | exponent a (nu_c protocol) | a (nu_c free) | d ln K / d ln p |")
-    print("|---|---|---|---|---|---|")
+    print("| law | nu_c (protocol: threshold) | nu_c_fit (protocol: line) | nu_c (states fit) | exponent a (states) "
+          "| nu_c (unloading p-V fit) | a (unloading p-V) | d ln K / d ln p (states) |")
+    print("|---|---|---|---|---|---|---|---|")
     for law in LAWS:
         rs = [r for r in out_rows if r["law"] == law]
-        print(f"| {law} | {ms([r['nu_c'] for r in rs])} | {ms([r['nu_c_free_fit'] for r in rs])} | "
-              f"{ms([r['exponent_fixed_nu_c'] for r in rs])} | {ms([r['exponent_free_nu_c'] for r in rs])} | "
-              f"{ms([r['dlnK_dlnp'] for r in rs])} |")
-    dn = [r2["nu_c"] - r1["nu_c"] for r1 in out_rows if r1["law"] == "linear"
-          for r2 in out_rows if r2["law"] == "hertz" and r2["seed"] == r1["seed"]]
-    print(f"\nnu_c(hertz) - nu_c(linear), paired by seed: {ms(dn)}")
+        cols = ["nu_c", "nu_c_fit", "nu_c_states", "exponent_states", "nu_c_pv", "exponent_pv", "dlnK_dlnp"]
+        print(f"| {law} | " + " | ".join(ms([r[c] for r in rs]) for c in cols) + " |")
+    for c in ("nu_c", "nu_c_fit", "nu_c_states", "nu_c_pv"):
+        dn = [r2[c] - r1[c] for r1 in out_rows if r1["law"] == "linear"
+              for r2 in out_rows if r2["law"] == "hertz" and r2["seed"] == r1["seed"]]
+        print(f"{c}(hertz) - {c}(linear), paired by seed: {ms(dn)}")
     sd = statistics.stdev([r["nu_c"] for r in out_rows if r["law"] == "linear"]) if a.seeds > 1 else math.nan
     print(f"seed scatter of nu_c (linear, sd): {sd:.4f}")
 
