@@ -1,6 +1,9 @@
 // Test fixtures of the equilibrium suite: lattices with known moduli and small random jammed
 // packings made with the engine (random overlapping positions, then FIRE + Newton polish).
 #pragma once
+// GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen's dense
+// kernels are inlined with -march=native (a false positive in avx512fintrin.h).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -9,6 +12,7 @@
 
 #include "granmix/equilibrium.hpp"
 #include "granmix/fire.hpp"
+#include "granmix/linear_response.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
 
@@ -75,6 +79,37 @@ inline Snapshot random_overlapping(int n_a, int n_b, double size_ratio, double n
   for (std::size_t i = 0; i < s.radius.size(); ++i) s.position.push_back({u01(rng) * L, u01(rng) * L, u01(rng) * L});
   s.material = elastic_material();
   return s;
+}
+
+/// Random displacements of every particle of `net`, uniform in +-`amplitude` x <delta> per axis.
+inline std::vector<Vec3> random_displacements(const ContactNetwork& net, double amplitude, std::uint64_t seed) {
+  const double dbar = net.mean_overlap();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<Vec3> u(net.size());
+  for (auto& v : u) v = {amplitude * dbar * U(rng), amplitude * dbar * U(rng), amplitude * dbar * U(rng)};
+  return u;
+}
+
+/// max |H_fd - H| / max |H| at displacements u: H = stiffness_matrix(net, u) against central
+/// differences -dF/du of network_forces with step h (m).
+inline double stiffness_matrix_fd_error(const ContactNetwork& net, const std::vector<Vec3>& u, double h) {
+  const Eigen::MatrixXd H = Eigen::MatrixXd(stiffness_matrix(net, u));
+  const std::size_t n = net.size();
+  std::vector<Vec3> Fp(n), Fm(n);
+  double maxerr = 0.0;
+  for (std::size_t p = 0; p < n; ++p)
+    for (int c = 0; c < 3; ++c) {
+      std::vector<Vec3> up = u, um = u;
+      up[p][c] += h;
+      um[p][c] -= h;
+      network_forces(net, up, Fp);
+      network_forces(net, um, Fm);
+      for (std::size_t q = 0; q < n; ++q)
+        for (int d = 0; d < 3; ++d)
+          maxerr = std::max(maxerr, std::abs(-(Fp[q][d] - Fm[q][d]) / (2 * h) - H(3 * q + d, 3 * p + c)));
+    }
+  return maxerr / H.cwiseAbs().maxCoeff();
 }
 
 /// A static jammed packing: random overlapping state, FIRE to `fire_tol`, then (optionally)

@@ -50,29 +50,10 @@ TEST(HertzStatics, StiffnessMatrixMatchesFiniteDifferences) {
   const ContactNetwork net = build_contact_network(s);
   ASSERT_GE(net.size(), 40u);
   ASSERT_TRUE(std::holds_alternative<HertzTsuji>(net.law));
-  const double dbar = net.mean_overlap();
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<Vec3> u(net.size());
-  for (auto& v : u) v = {0.1 * dbar * U(rng), 0.1 * dbar * U(rng), 0.1 * dbar * U(rng)};
+  const std::vector<Vec3> u = random_displacements(net, 0.1, 5);
+  EXPECT_LT(stiffness_matrix_fd_error(net, u, 1e-5 * net.mean_overlap()), 1e-6);
   const Eigen::MatrixXd H = Eigen::MatrixXd(stiffness_matrix(net, u));
-  const std::size_t n = net.size();
-  const double h = 1e-5 * dbar;
-  std::vector<Vec3> Fp(n), Fm(n);
-  double maxerr = 0.0;
   const double maxH = H.cwiseAbs().maxCoeff();
-  for (std::size_t p = 0; p < n; ++p)
-    for (int c = 0; c < 3; ++c) {
-      std::vector<Vec3> up = u, um = u;
-      up[p][c] += h;
-      um[p][c] -= h;
-      network_forces(net, up, Fp);
-      network_forces(net, um, Fm);
-      for (std::size_t q = 0; q < n; ++q)
-        for (int d = 0; d < 3; ++d)
-          maxerr = std::max(maxerr, std::abs(-(Fp[q][d] - Fm[q][d]) / (2 * h) - H(3 * q + d, 3 * p + c)));
-    }
-  EXPECT_LT(maxerr / maxH, 1e-6);
   EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff() / maxH, 1e-14);
 }
 

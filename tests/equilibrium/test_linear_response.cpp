@@ -34,31 +34,11 @@ TEST(ContactNetwork, StiffnessMatrixMatchesFiniteDifferences) {
   const Snapshot s = random_overlapping(60, 60, 0.6, 0.72, 3);
   const ContactNetwork net = build_contact_network(s);
   ASSERT_GE(net.size(), 40u);
-  const double dbar = net.mean_overlap();
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<Vec3> u(net.size());
-  for (auto& v : u) v = {0.3 * dbar * U(rng), 0.3 * dbar * U(rng), 0.3 * dbar * U(rng)};
-  const Eigen::SparseMatrix<double> H = stiffness_matrix(net, u);
-  const Eigen::MatrixXd Hd = Eigen::MatrixXd(H);
+  const std::vector<Vec3> u = random_displacements(net, 0.3, 5);
+  EXPECT_LT(stiffness_matrix_fd_error(net, u, 1e-4 * net.mean_overlap()), 1e-6) << "max |H_fd - H| / max |H|";
+  const Eigen::MatrixXd Hd = Eigen::MatrixXd(stiffness_matrix(net, u));
   const std::size_t n = net.size();
-  const double h = 1e-4 * dbar;
-  std::vector<Vec3> Fp(n), Fm(n);
-  double maxerr = 0.0, maxH = Hd.cwiseAbs().maxCoeff();
-  for (std::size_t p = 0; p < n; ++p)
-    for (int c = 0; c < 3; ++c) {
-      std::vector<Vec3> up = u, um = u;
-      up[p][c] += h;
-      um[p][c] -= h;
-      network_forces(net, up, Fp);
-      network_forces(net, um, Fm);
-      for (std::size_t q = 0; q < n; ++q)
-        for (int d = 0; d < 3; ++d) {
-          const double fd = -(Fp[q][d] - Fm[q][d]) / (2 * h);  // H = -dF/du
-          maxerr = std::max(maxerr, std::abs(fd - Hd(3 * q + d, 3 * p + c)));
-        }
-    }
-  EXPECT_LT(maxerr / maxH, 1e-6) << "max |H_fd - H| / max |H|";
+  const double maxH = Hd.cwiseAbs().maxCoeff();
   // symmetric, and every row sums to zero (rigid translation)
   EXPECT_LT((Hd - Hd.transpose()).cwiseAbs().maxCoeff() / maxH, 1e-14);
   Eigen::VectorXd tx = Eigen::VectorXd::Zero(3 * n);
