@@ -1,6 +1,6 @@
 // Pore bodies and throats of a periodic sphere packing from its regular (weighted Delaunay)
-// triangulation (spec.md "Pores"; docs/pores.md describes the method and its validation).
-// The implementation uses CGAL; this header does not include it.
+// triangulation (docs/pores.md describes the method and its validation). The implementation
+// (src/pores) uses CGAL; this header does not include it, so that callers need not.
 #pragma once
 #include <array>
 #include <cstddef>

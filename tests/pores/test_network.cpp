@@ -1,5 +1,5 @@
 // Pore networks of periodic lattices of touching spheres against the exact holes and throats
-// of spec.md "Pores" (paper appendix A), jittered and translated lattices, bidisperse and
+// of docs/pores.md (the paper's appendix A), jittered and translated lattices, bidisperse and
 // overlapping packings (hidden points), and bad input.
 #include <gtest/gtest.h>
 
