@@ -4,6 +4,7 @@
 //
 //   static constexpr const char* name;                       // material.law value
 //   static constexpr double pressure_exponent;  // p ~ (nu - nu_c)^a near jamming (f ~ delta^a)
+//   static constexpr bool reads_pair_data;      // normal_force reads PairData (else not loaded)
 //   double normal_force(double delta, double vn, double inv_dist, const PairData& p) const;
 //       total normal force (N, > 0 repulsive) of a touching pair: overlap delta > 0 (m),
 //       vn = v_rel . d (m^2/s, d = x_i - x_j, |d| = 1 / inv_dist), so the overlap rate is

@@ -54,6 +54,15 @@ struct PairForce {
   double fn, dist, delta;
   Vec3 F;
 };
+// What the law reads of the pair besides the overlap: nothing is loaded for a law that reads
+// nothing (Law::reads_pair_data), so the linear law's loop touches exactly the data it did
+// before the law became an interface.
+template <class Law>
+inline PairData pair_data(const Law&, double ri, double rj, const double* im, std::uint32_t i, std::uint32_t j) {
+  if constexpr (Law::reads_pair_data) return PairData{ri, rj, im[i], im[j]};
+  else return PairData{0, 0, 0, 0};
+}
+
 template <class Law>
 inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, const Law& law, const PairData& pd, PairForce& o) {
   const double r2 = norm2(d);
@@ -120,7 +129,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
         const std::uint32_t j = pairs[k].j;
         const Vec3 d = xi - x[j] + shift[img[k]];
         // relative velocity including the affine field of the deforming box
-        if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], law, PairData{ri, r[j], im[i], im[j]}, pf)) continue;
+        if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], law, pair_data(law, ri, r[j], im, i, j), pf)) continue;
         if constexpr (kForces) {
           fi += pf.F;
           f[j] -= pf.F;
@@ -137,7 +146,7 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
       }
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const Vec3 d = x[i] - x[j] + shift[img[k]];
-      if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], law, PairData{r[i], r[j], im[i], im[j]}, pf)) continue;
+      if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], law, pair_data(law, r[i], r[j], im, i, j), pf)) continue;
       if constexpr (kForces) {
         f[i] += pf.F;
         f[j] -= pf.F;

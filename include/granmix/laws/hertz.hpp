@@ -42,6 +42,7 @@ struct HertzTsuji {
   static constexpr const char* name = "hertz";
   /// Near jamming the pressure grows as (nu - nu_c)^a with a = the force's power of delta.
   static constexpr double pressure_exponent = 1.5;
+  static constexpr bool reads_pair_data = true;  ///< normal_force reads radii and masses
   double kh;           ///< Pa (material.hertz_stiffness)
   double alpha;        ///< dimensionless damping of the Tsuji dashpot (from material.hertz_restitution)
   double max_overlap;  ///< delta_max / min(r_i, r_j) (material.hertz_max_overlap)

@@ -17,6 +17,7 @@ struct LinearSpringDashpot {
   static constexpr const char* name = "linear";
   /// Near jamming the pressure grows as (nu - nu_c)^a with a = the force's power of delta.
   static constexpr double pressure_exponent = 1.0;
+  static constexpr bool reads_pair_data = false;  ///< normal_force ignores its PairData
   double k;      ///< kg/s^2 (material.stiffness)
   double gamma;  ///< kg/s (material.viscosity)
 
