@@ -98,5 +98,44 @@ log = open(os.path.join(root, "docs/data/perf/quick_sweep.log")).read()
 cpu = float(re.search(r"User time \(seconds\): ([0-9.]+)", log).group(1)) + float(re.search(r"System time \(seconds\): ([0-9.]+)", log).group(1))
 check("quick sweep CPU time (s)", cpu, 147.5, 0.05, "docs/data/perf/quick_sweep.log", "147.5 s")
 
+# the Hertz study (docs/data/hertz/runs.csv, rate.csv; scripts/hertz_study.py)
+import importlib.util
+_spec = importlib.util.spec_from_file_location("hertz_study", os.path.join(root, "scripts/hertz_study.py"))
+hs = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(hs)
+hruns = list(csv.DictReader(open(os.path.join(root, "docs/data/hertz/runs.csv"))))
+hm = lambda law, k: st.mean(num(r, k) for r in hruns if r["law"] == law)
+def hpaired(k):
+    lin = {r["seed"]: num(r, k) for r in hruns if r["law"] == "linear"}
+    return st.mean(num(r, k) - lin[r["seed"]] for r in hruns if r["law"] == "hertz")
+V = "docs/validation.md"
+for law, vals in (("linear", (0.6423, 0.6433, 0.6429, 1.162, 0.160)), ("hertz", (0.6362, 0.6438, 0.6443, 1.604, 0.385))):
+    phrase = f"| {law} | {vals[0]:.4f} +- "
+    for k, q, tol in zip(("nu_c", "nu_c_fit", "nu_c_states", "exponent_states", "dlnK_dlnp"), vals, (5e-5, 5e-5, 5e-5, 5e-4, 5e-4)):
+        check(f"Hertz study, {law}: mean {k}", hm(law, k), q, tol, V, phrase)
+check("Hertz study: paired nu_c_fit difference", hpaired("nu_c_fit"), 0.0006, 5e-5, V, "0.0006 +- 0.0003 for nu_c_fit")
+check("Hertz study: paired states-fit nu_c difference", hpaired("nu_c_states"), 0.0015, 5e-5, V, "0.0015 +- 0.0004 for the")
+check("Hertz study: seed scatter of nu_c (linear, sd)", st.stdev(num(r, "nu_c") for r in hruns if r["law"] == "linear"), 0.0006, 5e-5, V, "seed scatter (standard deviation) of 0.0006")
+check("Hertz study: paired threshold nu_c difference", hpaired("nu_c"), -0.0061, 5e-5, V, "0.0061 lower for Hertz")
+check("Hertz study: exponent difference", hm("hertz", "exponent_states") - hm("linear", "exponent_states"), 0.44, 5e-3, V, "a_hertz - a_linear = 0.44")
+check("Hertz study: K(p) slope difference", hm("hertz", "dlnK_dlnp") - hm("linear", "dlnK_dlnp"), 0.22, 5e-3, V, "a difference of 0.22")
+def near_exponent(law):  # the states at nu <= 0.66 only
+    out = []
+    for r in (r for r in hruns if r["law"] == law):
+        pts = [{"nu": float(k[4:]), "p_n": num(r, k)} for k in r if k.startswith("p_n_") and float(k[4:]) <= 0.66 + 1e-9]
+        out.append(hs.states_fit([q for q in pts if q["p_n"] > 0])[0])
+    return st.mean(out)
+check("Hertz study: exponent, states at nu <= 0.66 (hertz)", near_exponent("hertz"), 1.580, 5e-4, V, "they are 1.580 and 1.115")
+check("Hertz study: exponent, states at nu <= 0.66 (linear)", near_exponent("linear"), 1.115, 5e-4, V, "they are 1.580 and 1.115")
+rate = list(csv.DictReader(open(os.path.join(root, "docs/data/hertz/rate.csv"))))
+slow = [r for r in rate if float(r["strain_rate_tc"]) < 1e-4]
+fast = [r for r in rate if float(r["strain_rate_tc"]) == 1e-4]
+check("Hertz slow rate: threshold nu_c, seed 1", num(slow[0], "nu_c"), 0.6438, 5e-5, V, "nu_c is 0.6438 and 0.6439")
+check("Hertz slow rate: threshold nu_c, seed 2", num(slow[1], "nu_c"), 0.6439, 5e-5, V, "nu_c is 0.6438 and 0.6439")
+check("Hertz slow rate: nu_c_fit, seed 1", num(slow[0], "nu_c_fit"), 0.6442, 5e-5, V, "line fit (0.6442, 0.6443)")
+check("Hertz slow rate: nu_c_fit, seed 2", num(slow[1], "nu_c_fit"), 0.6443, 5e-5, V, "line fit (0.6442, 0.6443)")
+check("Hertz default rate: threshold nu_c, seed 1", num(fast[0], "nu_c"), 0.6360, 5e-5, V, "give 0.6360 and 0.6376")
+check("Hertz default rate: threshold nu_c, seed 2", num(fast[1], "nu_c"), 0.6376, 5e-5, V, "give 0.6360 and 0.6376")
+
 print(f"{failures} disagreement(s)")
 sys.exit(1 if failures else 0)

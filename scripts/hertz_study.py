@@ -158,8 +158,8 @@ def main():
         row = {"law": law, "seed": s, "nu_c": nu_c, "nu_c_fit": st[0]["nu_c_fit"], "nu_c_states": nu_c_st,
                "exponent_states": a_st, "nu_c_pv": nu_c_pv, "exponent_pv": a_pv_free, "dlnK_dlnp": slope}
         for r in sorted(st, key=lambda r: r["nu"]):
-            row[f"p_n_{r['nu']:.2f}"] = r["p_n"]
-            row[f"K_{r['nu']:.2f}"] = r["K"]
+            row[f"p_n_{r['nu']:.3f}"] = r["p_n"]
+            row[f"K_{r['nu']:.3f}"] = r["K"]
         out_rows.append(row)
     os.makedirs(os.path.dirname(a.table), exist_ok=True)
     with open(a.table, "w", newline="") as f:
