@@ -109,7 +109,7 @@ def hpaired(k):
     lin = {r["seed"]: num(r, k) for r in hruns if r["law"] == "linear"}
     return st.mean(num(r, k) - lin[r["seed"]] for r in hruns if r["law"] == "hertz")
 V = "docs/validation.md"
-for law, vals in (("linear", (0.6423, 0.6433, 0.6429, 1.162, 0.160)), ("hertz", (0.6362, 0.6438, 0.6443, 1.604, 0.385))):
+for law, vals in (("linear", (0.6423, 0.6433, 0.6429, 1.162, 0.160)), ("hertz", (0.6362, 0.6438, 0.6443, 1.604, 0.384))):
     phrase = f"| {law} | {vals[0]:.4f} +- "
     for k, q, tol in zip(("nu_c", "nu_c_fit", "nu_c_states", "exponent_states", "dlnK_dlnp"), vals, (5e-5, 5e-5, 5e-5, 5e-4, 5e-4)):
         check(f"Hertz study, {law}: mean {k}", hm(law, k), q, tol, V, phrase)
