@@ -1,20 +1,24 @@
 // What a run directory holds and who may write to it: the stored configuration compared key
-// by key, the files that mean work was done, the exclusive lock, the test hook.
+// by key, the files that mean work was done, the checkpoints read back, the exclusive lock,
+// the test hook. The layout is described in run_dir.hpp.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <sstream>
 
 #include "granmix/run.hpp"
+#include "run_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -119,6 +123,64 @@ DirLock::DirLock(const std::string& dir) : path_((fs::path(dir) / ".lock").strin
 
 DirLock::~DirLock() {
   if (fd_ >= 0) ::close(fd_);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string nu_tag(double nu) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(4) << nu;
+  return o.str();
+}
+
+bool is_number(const nlohmann::json& j, const char* k) {
+  auto it = j.find(k);
+  return it != j.end() && it->is_number();
+}
+bool is_number_or_null(const nlohmann::json& j, const char* k) {  // NaN is written as null
+  auto it = j.find(k);
+  return it != j.end() && (it->is_number() || it->is_null());
+}
+
+std::optional<nlohmann::json> read_checkpoint_json(const std::string& path,
+                                                   const std::function<std::string(const nlohmann::json&)>& problem) {
+  if (!fs::exists(path)) return std::nullopt;
+  std::string why;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_text(path));
+    why = problem(j);
+  } catch (const std::exception& e) {
+    why = std::string("not valid JSON: ") + e.what();
+  }
+  if (why.empty()) return j;
+  const std::string aside = move_aside(path, "invalid");
+  std::fprintf(stderr, "granmix: warning: %s is not a valid checkpoint (%s); moved to %s, computing it again\n",
+               path.c_str(), why.c_str(), aside.c_str());
+  return std::nullopt;
+}
+
+std::string unloaded_problem(const nlohmann::json& u) {
+  if (!u.is_object()) return "not a JSON object";
+  for (const char* k : {"nu_c", "nu_c_fit"})
+    if (!is_number_or_null(u, k)) return std::string("key ") + k + " is missing or not a number";
+  if (!u.contains("steps") || !u["steps"].is_number_integer()) return "key steps is missing or not an integer";
+  if (!is_number(u, "dt") || !(u["dt"].get<double>() > 0)) return "key dt is missing or not a positive number";
+  return "";
+}
+
+bool run_json_ok(const std::string& path) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_text(path));
+    return j.is_object() && j.contains("timings_s") && j["timings_s"].is_object();
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 void test_hook_after_write(const std::string& path) {

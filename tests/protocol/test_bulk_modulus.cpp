@@ -1,5 +1,6 @@
 // The bulk-modulus method choice (protocol.bulk_modulus) and protocol.accept_polished, as the
-// runner applies them (src/protocol/run.cpp; docs/equilibrium.md section 8).
+// runner applies them (src/protocol/bulk_modulus.cpp, certify_policy.cpp; docs/equilibrium.md
+// section 8).
 #include <gtest/gtest.h>
 
 #include <cmath>
