@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "granmix/certifier.hpp"
 #include "granmix/integrator.hpp"
 #include "granmix/linear_response.hpp"
-#include "granmix/run.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
 
@@ -148,7 +148,7 @@ void apply_positions(System& sys, std::span<const Vec3> positions_input_order);
 
 /// The certificate as the runner's hook (RunOptions::certify): certify_equilibrium(s, opt)
 /// with keep_positions when the runner asks for the polished state; columns attributes("eq_").
-RunOptions::Certifier kinsol_certifier(CertificateOptions opt = {});
+Certifier kinsol_certifier(CertificateOptions opt = {});
 
 // ---------------------------------------------------------------------------------------------
 // CVODE stepper

@@ -8,23 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "granmix/certifier.hpp"
 #include "granmix/config.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
 
 namespace granmix {
-
-/// What an equilibrium certificate tells the runner about one relaxed state.
-struct CertifyResult {
-  /// Scalars for the row, keys eq_*; must contain eq_passes, eq_converged, eq_contacts_opened
-  /// and eq_contacts_closed (1/0 and counts).
-  std::map<std::string, double> columns;
-  /// The Newton-polished positions (snapshot order), when asked for and the solve converged.
-  std::vector<Vec3> polished;
-  /// The state failed on a check that a tighter relaxation can cure (the input residual or the
-  /// Newton correction); the runner then relaxes it further (RunOptions::relax_further).
-  bool relax_further = false;
-};
 
 struct RunOptions {
   bool progress = true;  ///< progress line on stderr when it is a terminal
@@ -33,7 +22,7 @@ struct RunOptions {
   /// (the app plugs in the SUNDIALS/KINSOL one, kinsol_certifier() in equilibrium.hpp;
   /// granmix_core stays free of SUNDIALS). Empty: no certificate, and
   /// protocol.accept_polished = true is refused.
-  using Certifier = std::function<CertifyResult(const Snapshot&, bool)>;
+  using Certifier = granmix::Certifier;  // granmix/certifier.hpp
   Certifier certify;
   /// A state whose certificate asks to be relaxed further (CertifyResult::relax_further) is
   /// relaxed again by FIRE with a 10x tighter force tolerance (relax_force_tol / 10, then / 100,

@@ -423,7 +423,7 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
 
 // ---------------------------------------------------------------------------------------------
 
-RunOptions::Certifier kinsol_certifier(CertificateOptions opt) {
+Certifier kinsol_certifier(CertificateOptions opt) {
   return [opt](const Snapshot& s, bool want_polished) {
     CertificateOptions o = opt;
     o.keep_positions = want_polished;
