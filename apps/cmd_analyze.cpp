@@ -1,4 +1,4 @@
-// granmix analyze SNAPSHOT.h5 [--contacts-detector hgrid|cells|brute|hgrid-topdown]
+// granmix analyze SNAPSHOT.h5 [--contacts-detector NAME]
 //                 [--min-contacts 4] [--per-particle] [--out FILE.json]
 // Static analysis of one packing (contracts.md; docs/analysis.md). The JSON summary is the last
 // line of stdout.
@@ -20,8 +20,7 @@ Register reg("analyze", "Static analysis of one packing (rattlers, C*, nu*, fabr
   auto per_particle = std::make_shared<bool>(false);
   auto out = std::make_shared<std::string>();
   app.add_option("snapshot", *snap, "HDF5 snapshot")->required();
-  app.add_option("--contacts-detector", *det, "contact detector: hgrid | cells | brute | hgrid-topdown")
-      ->check(CLI::IsMember({"brute", "cells", "hgrid", "hgrid-topdown"}));
+  add_detector_option(app, "--contacts-detector", *det);
   app.add_option("--min-contacts", *min_contacts, "contacts a non-rattler needs (frictionless: 4)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--per-particle", *per_particle,

@@ -40,7 +40,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
   app.add_option("--max-step", opt->newton.max_step, "largest Newton step, rms per coordinate in <delta> (default 1)");
   app.add_option("--linear-solver", opt->newton.linear_solver, "Newton linear solver: auto | klu | pcg")
       ->check(CLI::IsMember({"auto", "klu", "pcg"}));
-  app.add_option("--detector", opt->detector, "contact detector")->check(CLI::IsMember({"brute", "cells", "hgrid"}));
+  add_detector_option(app, "--detector", opt->detector);
   app.add_option("--modulus-solver", *lr_solver, "non-affine solve of the bulk modulus: auto | cg | ldlt")
       ->check(CLI::IsMember({"auto", "cg", "ldlt"}));
   app.add_option("--fire", *fire_tol, "first relax with FIRE to this max|F_i|/<|f_c|> (0 = no)");

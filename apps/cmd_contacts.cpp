@@ -1,4 +1,4 @@
-// granmix contacts SNAPSHOT.h5 --detector brute|cells|hgrid [--out FILE.csv]
+// granmix contacts SNAPSHOT.h5 [--detector NAME] [--out FILE.csv]
 #include <chrono>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -15,8 +15,7 @@ Register reg("contacts", "List all overlapping pairs of a snapshot", [](CLI::App
   auto det = std::make_shared<std::string>("hgrid");
   auto out = std::make_shared<std::string>();
   app.add_option("snapshot", *snap, "HDF5 snapshot")->required();
-  app.add_option("--detector", *det, "brute | cells | hgrid | hgrid-topdown")
-      ->check(CLI::IsMember({"brute", "cells", "hgrid", "hgrid-topdown"}));
+  add_detector_option(app, "--detector", *det);
   app.add_option("--out", *out, "CSV file i,j,overlap");
   return [=] {
     const Snapshot s = read_snapshot(*snap);

@@ -1,4 +1,4 @@
-// granmix step SNAPSHOT.h5 --steps N [--detector cells|hgrid] [--out SNAP.h5]
+// granmix step SNAPSHOT.h5 --steps N [--detector NAME] [--out SNAP.h5]
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -23,8 +23,7 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
   auto o = std::make_shared<Opt>();
   app.add_option("snapshot", o->snap, "HDF5 snapshot")->required();
   app.add_option("--steps", o->steps, "number of time steps")->required()->check(CLI::NonNegativeNumber);
-  app.add_option("--detector", o->det, "cells | hgrid | hgrid-topdown | brute")
-      ->check(CLI::IsMember({"brute", "cells", "hgrid", "hgrid-topdown"}));
+  add_detector_option(app, "--detector", o->det);
   app.add_option("--skin", o->skin, "Verlet skin in units of the smallest radius (0: detect every step)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--dt-fraction", o->dt_fraction, "time step as a fraction of the smallest t_c")

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "granmix/atomic_file.hpp"  // write_file_atomically for the commands
+#include "granmix/detector.hpp"
 
 namespace granmix::cli {
 
@@ -19,6 +20,14 @@ struct CommandSpec {
 };
 
 std::vector<CommandSpec>& registry();
+
+/// Adds the option `name` that chooses the contact detector into `target`: any name of
+/// detector_names() (all of them, listed in the help), so that no command misses one.
+inline CLI::Option* add_detector_option(CLI::App& app, const std::string& name, std::string& target) {
+  std::string list;
+  for (const auto& n : detector_names()) list += (list.empty() ? "" : " | ") + n;
+  return app.add_option(name, target, "contact detector: " + list)->check(CLI::IsMember(detector_names()));
+}
 
 struct Register {
   Register(std::string name, std::string help, Setup setup, int order = 100) {

@@ -107,7 +107,7 @@ struct StaticAnalysis {
 StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contacts,
                               const AnalysisOptions& opt = {});
 
-/// Convenience: detects the contacts with `detector` ("hgrid", "cells", "brute") first.
+/// Convenience: detects the contacts with `detector` (one of detector_names()) first.
 StaticAnalysis analyze_static(const Snapshot& s, const std::string& detector = "hgrid",
                               const AnalysisOptions& opt = {});
 

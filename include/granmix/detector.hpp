@@ -51,6 +51,9 @@ std::unique_ptr<Detector> make_hgrid_detector(HGridOptions opt = {});
 
 /// By name: "brute", "cells", "hgrid" (finer-to-coarser), "hgrid-topdown" (coarser-to-finer).
 std::unique_ptr<Detector> make_detector(const std::string& name);
+/// The names make_detector knows, the default "hgrid" first: every choice of a detector (the
+/// commands' options, the protocol.detector key) offers these.
+const std::vector<std::string>& detector_names();
 
 /// Throws std::invalid_argument when the largest possible cut-off violates minimum image.
 void check_minimum_image(const Box& box, double max_radius, double skin);

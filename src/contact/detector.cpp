@@ -16,16 +16,45 @@ void check_minimum_image(const Box& box, double max_radius, double skin) {
         std::to_string(0.5 * box.min_length()) + " m)");
 }
 
+namespace {
+
+/// Every detector by name, the default first: the one list make_detector and detector_names
+/// read.
+struct NamedDetector {
+  const char* name;
+  std::unique_ptr<Detector> (*make)();
+};
+const NamedDetector kDetectors[] = {
+    {"hgrid", [] { return make_hgrid_detector(); }},
+    {"cells", make_cell_detector},
+    {"hgrid-topdown",
+     [] {
+       HGridOptions o;
+       o.cross_level = HGridOptions::CrossLevel::kCoarserToFiner;
+       return make_hgrid_detector(o);
+     }},
+    {"brute", make_brute_force_detector},
+};
+
+}  // namespace
+
 std::unique_ptr<Detector> make_detector(const std::string& name) {
-  if (name == "brute") return make_brute_force_detector();
-  if (name == "cells") return make_cell_detector();
-  if (name == "hgrid") return make_hgrid_detector();
-  if (name == "hgrid-topdown") {
-    HGridOptions o;
-    o.cross_level = HGridOptions::CrossLevel::kCoarserToFiner;
-    return make_hgrid_detector(o);
-  }
-  throw std::invalid_argument("unknown detector '" + name + "' (expected brute, cells, hgrid or hgrid-topdown)");
+  for (const auto& d : kDetectors)
+    if (name == d.name) return d.make();
+  std::string known;
+  const auto& names = detector_names();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    known += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  throw std::invalid_argument("unknown detector '" + name + "' (expected " + known + ")");
+}
+
+const std::vector<std::string>& detector_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const auto& d : kDetectors) v.emplace_back(d.name);
+    return v;
+  }();
+  return names;
 }
 
 std::vector<Contact> find_contacts(Detector& det, const Box& box, std::span<const Vec3> x,

@@ -1,6 +1,7 @@
 #include "granmix/config.hpp"
 
 #include "granmix/contact_law.hpp"
+#include "granmix/detector.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -188,7 +189,7 @@ std::vector<ConfigKey> make_keys() {
              "factor on the mass of B in the quasi-static stages (1: off)"),
       number("protocol", "dt_fraction", GM_FIELD(protocol.dt_fraction), closed(1e-4, 0.2), "",
              "time step dt = dt_fraction * min t_c"),
-      choice("protocol", "detector", GM_FIELD(protocol.detector), {"hgrid", "cells", "hgrid-topdown", "brute"},
+      choice("protocol", "detector", GM_FIELD(protocol.detector), detector_names(),
              "contact detection"),
       number("protocol", "skin", GM_FIELD(protocol.skin), closed(0, 5), "r_min", "Verlet skin, in smallest radii"),
       number("protocol", "pv_every_tc", GM_FIELD(protocol.pv_every_tc), closed(0.1, 100), tc,

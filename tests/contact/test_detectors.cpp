@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
 #include <tuple>
 
 #include "granmix/detector.hpp"
@@ -16,7 +17,8 @@ using namespace granmix::testing;
 
 namespace {
 
-const std::vector<std::string> kDetectors = {"brute", "cells", "hgrid", "hgrid-topdown"};
+/// Every detector make_detector knows, so that a new one is tested here without listing it.
+const std::vector<std::string>& kDetectors = detector_names();
 
 /// The named detectors plus hierarchical grids with many narrow levels (level ratio 1.3), so
 /// that polydisperse packings exercise level boundaries inside one species.
@@ -29,8 +31,11 @@ std::unique_ptr<Detector> detector(const std::string& name) {
   }
   return make_detector(name);
 }
-const std::vector<std::string> kAllDetectors = {"brute", "cells", "hgrid", "hgrid-topdown", "hgrid-narrow",
-                                                "hgrid-narrow-topdown"};
+const std::vector<std::string> kAllDetectors = [] {
+  std::vector<std::string> v = detector_names();
+  v.insert(v.end(), {"hgrid-narrow", "hgrid-narrow-topdown"});
+  return v;
+}();
 
 double min_radius(const Snapshot& s) { return *std::min_element(s.radius.begin(), s.radius.end()); }
 
@@ -224,6 +229,19 @@ TEST(Detectors, TooSmallBoxThrows) {
 
 // ---------------------------------------------------------------------------------------------
 TEST(Detectors, NamesAndEmptyInput) {
+  // the registered names: the default first, each once, the four detectors of the paper's runs
+  ASSERT_FALSE(kDetectors.empty());
+  EXPECT_EQ(kDetectors.front(), "hgrid");
+  EXPECT_EQ(std::set<std::string>(kDetectors.begin(), kDetectors.end()),
+            (std::set<std::string>{"brute", "cells", "hgrid", "hgrid-topdown"}));
+  EXPECT_EQ(kDetectors.size(), 4u);
+  try {
+    make_detector("octree");
+    ADD_FAILURE() << "make_detector(\"octree\") did not throw";
+  } catch (const std::invalid_argument& e) {
+    for (const auto& name : kDetectors)  // the message offers every name
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+  }
   for (const auto& name : kDetectors) {
     auto det = make_detector(name);
     EXPECT_EQ(det->name(), name);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "granmix/config.hpp"
+#include "granmix/detector.hpp"
 
 using namespace granmix;
 
@@ -75,6 +76,16 @@ TEST(ConfigKeys, DefaultsLieInTheirRangesAndEveryKeyIsDocumented) {
     if (is_list(k)) EXPECT_GT(k.max_entries, 0u) << k.full_name();
   }
   EXPECT_EQ(names.size(), 40u);  // a new key changes this, and docs/user-guide.md's table (config --list --markdown)
+}
+
+TEST(ConfigKeys, TheDetectorKeyOffersEveryDetector) {
+  bool found = false;
+  for (const auto& k : config_keys())
+    if (k.full_name() == "protocol.detector") {
+      found = true;
+      EXPECT_EQ(k.choices, detector_names());
+    }
+  EXPECT_TRUE(found);
 }
 
 TEST(ConfigKeys, EveryNumberRefusesNonFiniteAndOutOfRangeValues) {
