@@ -1,6 +1,6 @@
 // granmix analyze SNAPSHOT.h5 [--contacts-detector NAME]
 //                 [--min-contacts 4] [--per-particle] [--out FILE.json]
-// Static analysis of one packing (contracts.md; docs/analysis.md). The JSON summary is the last
+// Static analysis of one packing (docs/analysis.md). The JSON summary is the last
 // line of stdout.
 #include <chrono>
 #include <iostream>

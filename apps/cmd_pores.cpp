@@ -1,5 +1,5 @@
 // granmix pores SNAPSHOT.h5 [--species A|all] [--out FILE.csv] [--no-merge] [--bins N]
-// Pore bodies and throats from the regular triangulation (contracts.md; docs/pores.md).
+// Pore bodies and throats from the regular triangulation (docs/pores.md).
 #include <chrono>
 #include <cstdio>
 #include <iostream>

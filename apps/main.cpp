@@ -1,4 +1,4 @@
-// granmix command line: see contracts.md for the commands other tools rely on.
+// granmix command line: docs/user-guide.md describes every command.
 #include <algorithm>
 #include <iostream>
 

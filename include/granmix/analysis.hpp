@@ -1,6 +1,6 @@
 // Static analysis of one packing: rattlers, coordination, moments, volume fractions, fabric,
 // stress and the decompositions of sections 4-5 and appendices B-C of Kumar et al. (2016)
-// (spec.md "Analysis"; docs/analysis.md lists every formula and every choice made).
+// (docs/analysis.md lists every formula and every choice made).
 #pragma once
 #include <array>
 #include <cstdint>

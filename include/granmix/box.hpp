@@ -10,7 +10,7 @@ namespace granmix {
 /// Periodic box [0, L_x) x [0, L_y) x [0, L_z) (m). The box may deform with a diagonal
 /// true strain rate (1/s): dL_k/dt = strain_rate_k * L_k. Positions then follow the affine
 /// field x_k -> x_k * L_k'/L_k and particle velocities are stored relative to it
-/// (MercuryDPM-style strain-controlled periodic box, spec.md "Protocol" step 2).
+/// (MercuryDPM-style strain-controlled periodic box, the paper's protocol).
 class Box {
  public:
   Box() = default;

@@ -1,4 +1,4 @@
-// Configuration of `granmix run` and `granmix sweep` (contracts.md "Configuration (TOML)").
+// Configuration of `granmix run` and `granmix sweep` (docs/user-guide.md "Configuration").
 // Every key has the paper's value as default; unknown keys are errors that name them.
 #pragma once
 #include <cstddef>

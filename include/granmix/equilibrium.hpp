@@ -1,4 +1,4 @@
-// Static equilibrium you can trust (issue 4; docs/equilibrium.md):
+// Static equilibrium you can trust (docs/equilibrium.md):
 //  * a Newton solve of the force balance of the non-rattlers with SUNDIALS KINSOL and the
 //    analytic sparse Jacobian (KLU), used as an equilibrium certificate and as a polish;
 //  * a CVODE adapter behind the Stepper interface, for reference solutions of small problems.

@@ -1,4 +1,4 @@
-// Protocol stages (paper section 3; spec.md "Protocol"): small units that move a System
+// Protocol stages (paper section 3): small units that move a System
 // through randomisation, isotropic compression/unloading at a strain rate and relaxation.
 // A stage never writes files: observers and the runner (run.hpp) do.
 #pragma once

@@ -26,7 +26,7 @@ class PVRecorder final : public Observer {
   std::string csv() const;
 };
 
-/// p_n below which the unloading packing counts as unjammed (spec.md: nu_c is where the
+/// p_n below which the unloading packing counts as unjammed (the paper: nu_c is where the
 /// pressure vanishes on the unloading branch). For a law whose pressure grows as
 /// (nu - nu_c)^a (contact_law.hpp, pressure_exponent) the threshold and the fit window apply to
 /// y = p_n^{1/a}, which grows linearly, like the mean overlap, for every law (a = 1: y = p_n).

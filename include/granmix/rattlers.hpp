@@ -1,4 +1,4 @@
-// Iterative rattler removal (paper section "Mechanically stable system"; spec.md "Analysis").
+// Iterative rattler removal (paper section "Mechanically stable system"; docs/analysis.md).
 #pragma once
 #include <cstdint>
 #include <span>

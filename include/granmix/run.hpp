@@ -114,7 +114,7 @@ void add_predictions(std::vector<nlohmann::json>& rows);
 /// perturbation (K_method says so). The *_seconds are wall times of each method alone.
 nlohmann::json bulk_modulus_columns(const RunConfig& cfg, const Snapshot& relaxed);
 
-/// Columns every states.csv starts with (contracts.md), in this order.
+/// Columns every states.csv starts with (docs/user-guide.md, "Outputs of a run directory"), in this order.
 const std::vector<std::string>& state_columns();
 
 }  // namespace granmix

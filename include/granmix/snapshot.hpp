@@ -1,4 +1,4 @@
-// One state of a packing as stored on disk (contracts.md, "Snapshot file (HDF5), version 1").
+// One state of a packing as stored on disk (docs/format.md, "Snapshot file").
 #pragma once
 #include <cstddef>
 #include <cstdint>

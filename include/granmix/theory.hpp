@@ -1,5 +1,5 @@
 // The predictions of Kumar, Magnanimo, Ramaioli & Luding (2016) as pure functions. Every
-// function names the paper's equation label; spec.md's misprint fixes are applied and the
+// function names the paper's equation label; the misprint fixes of docs/analysis.md (**Fix**) are applied and the
 // choices made where the paper is ambiguous are listed in docs/analysis.md.
 // Dimensionless unless stated; radii may be in any unit (only ratios enter).
 #pragma once
@@ -20,7 +20,7 @@ double size_ratio(double phi, double n_a, double n_b);
 double size_ratio_from_beta(double phi, double beta);
 /// Eq. phidefn solved for N_B: N_B = Phi N_A (r_A/r_B)^3 (not rounded).
 double n_b_for(double phi, double n_a, double size_ratio);
-/// beta_min = Phi/(1 + Phi) (spec.md fix of the paper's "0.5/1.05"): r_B = r_A.
+/// beta_min = Phi/(1 + Phi) (docs/analysis.md's fix of the paper's "0.5/1.05"): r_B = r_A.
 double beta_min(double phi);
 
 // ---------------------------------------------------------------- moments (section 4.4)
@@ -28,7 +28,7 @@ struct Moments {
   double r1, r2, r3;  ///< <r>, <r^2>, <r^3>
 };
 /// Bidisperse moments <r^n> = f_A r_A^n + f_B r_B^n with f_B = 1 - f_A (Eq. rmomentfull with
-/// f_B = beta, third moment as corrected in spec.md: (1-beta) r_A^3 + beta r_B^3).
+/// f_B = beta, third moment as corrected in docs/analysis.md: (1-beta) r_A^3 + beta r_B^3).
 Moments bidisperse_moments(double r_a, double r_b, double f_b);
 /// Eq. o1o2eqn: O_1 = <r><r^2>/<r^3>.
 double O1(const Moments& m);

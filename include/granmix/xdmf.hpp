@@ -4,7 +4,7 @@
 // because the glyph's default radius is 0.5), coloured by `species` (0 = A, 1 = B).
 //
 // The .xdmf file holds no particle data: it points at the datasets of the snapshot
-// (contracts.md, "Snapshot file (HDF5), version 1") by the .h5 file's name relative to itself,
+// (docs/format.md, "Snapshot file") by the .h5 file's name relative to itself,
 // so the two files move together.
 #pragma once
 #include <string>

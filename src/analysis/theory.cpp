@@ -24,7 +24,7 @@ double beta_min(double phi) { return phi / (1.0 + phi); }
 Moments bidisperse_moments(double r_a, double r_b, double f_b) {
   const double f_a = 1.0 - f_b;
   return {f_a * r_a + f_b * r_b, f_a * r_a * r_a + f_b * r_b * r_b,
-          // spec.md: Eq. rmomentfull misprints r^2 here; the third moment is r^3.
+          // docs/analysis.md: Eq. rmomentfull misprints r^2 here; the third moment is r^3.
           f_a * r_a * r_a * r_a + f_b * r_b * r_b * r_b};
 }
 double O1(const Moments& m) { return m.r1 * m.r2 / m.r3; }

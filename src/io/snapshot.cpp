@@ -1,5 +1,5 @@
-// The snapshot contract checked on the data themselves (contracts.md, "Snapshot file (HDF5),
-// version 1"): what every reader and writer of a Snapshot relies on. The messages name the
+// The snapshot contract checked on the data themselves (docs/format.md, "Snapshot file",
+// version 1): what every reader and writer of a Snapshot relies on. The messages name the
 // field as the HDF5 file stores it.
 #include <cmath>
 #include <stdexcept>

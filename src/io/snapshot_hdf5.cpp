@@ -1,4 +1,4 @@
-// HDF5 snapshot reader and writer (contracts.md "Snapshot file (HDF5), version 1"), on the
+// HDF5 snapshot reader and writer (docs/format.md "Snapshot file"), on the
 // HDF5 C API. The reader accepts any chunking, deflate compression (with or without shuffle)
 // and numeric storage type (HDF5 converts to the native type) and ignores unknown groups and
 // attributes.

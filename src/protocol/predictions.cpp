@@ -60,7 +60,7 @@ void add_predictions(std::vector<json>& rows) {
     r["g_s"] = gs;
     r["g_s_1"] = th::g_s(b, 1.0);
     // Eq. Bpredict as printed carries a factor 2 that belongs to counting each contact once
-    // (C* ~ 3): with C* = M4/N4 ~ 6 (contracts.md) the derivation K = (r_A/<r>) dp/d(-eps_v)
+    // (C* ~ 3): with C* = M4/N4 ~ 6 the derivation K = (r_A/<r>) dp/d(-eps_v)
     // from Eq. pstarmain gives half of it. K_pred is the consistent form, K_pred_literal the
     // formula as printed (docs/validation.md compares both).
     const double kp = th::K_predict(ra, num(r, "mean_r2"), gs, nu_star, cs, nu_c, x, dlnfv[k]);

@@ -1,5 +1,5 @@
 // granmix run: the paper's protocol for one mixture, with checkpoints (section 3 of the paper,
-// spec.md "Protocol"): prepare a relaxed packing at nu_0, load it to nu_max, unload it to
+// docs/user-guide.md): prepare a relaxed packing at nu_0, load it to nu_max, unload it to
 // nu_c capturing the states on the way down, then relax each captured state, measure it
 // (static analysis, bulk modulus, equilibrium certificate) and write its row. The files of a
 // run directory are listed in run_dir.hpp; the stages' settings are in stages.hpp, the bulk
