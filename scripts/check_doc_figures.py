@@ -137,5 +137,18 @@ check("Hertz slow rate: nu_c_fit, seed 2", num(slow[1], "nu_c_fit"), 0.6443, 5e-
 check("Hertz default rate: threshold nu_c, seed 1", num(fast[0], "nu_c"), 0.6360, 5e-5, V, "give 0.6360 and 0.6376")
 check("Hertz default rate: threshold nu_c, seed 2", num(fast[1], "nu_c"), 0.6376, 5e-5, V, "give 0.6360 and 0.6376")
 
+# the contact-law interface A/B and the Hertz cost (docs/data/perf/)
+P = "docs/performance.md"
+ab = {l.split()[0]: [float(x) for x in l.split()[1:4]] for l in open(os.path.join(root, "docs/data/perf/law_interface_ab.log"))
+      if l.startswith(("step/", "compress/"))}
+for key, label in (("step/NB=50/hgrid/skin=0.4", "step, W1 (N_B = 50)"), ("compress/NB=22500/hgrid/skin=0.4/from_nu=0.64", "compress, W2")):
+    a_ns, b_ns, ratio = ab[key]
+    check(f"law interface A/B {label}: ratio", ratio, float(f"{ratio:.3f}"), 0, P, f"| {label} | {a_ns:.2f} | {b_ns:.2f} | {ratio:.3f} |")
+check("law interface A/B: largest ratio", max(v[2] for v in ab.values()), 1.005, 0, P, "No benchmark is slower by more than 3%: the largest ratio is 1.005")
+hc = {r["benchmark"]: float(r["hertz_over_linear"]) for r in csv.DictReader(l for l in open(os.path.join(root, "docs/data/perf/hertz_cost.csv")) if not l.startswith("#"))}
+check("Hertz cost, static W2", hc["step/NB=22500"], 3.97, 0.005, P, "2.9x, 3.0x and 4.0x")
+check("Hertz cost, static W1", hc["step/NB=50"], 2.91, 0.005, P, "2.9x, 3.0x and 4.0x")
+check("Hertz cost, compress W2", hc["compress/NB=22500"], 1.07, 0.005, P, "2.3x, 2.0x and 1.07x")
+
 print(f"{failures} disagreement(s)")
 sys.exit(1 if failures else 0)
