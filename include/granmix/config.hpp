@@ -34,8 +34,7 @@ struct ProtocolConfig {
   double randomize_tc = 200;        ///< gas mixing time at nu_init, in t_c(AA)
   double gas_speed = 0.0;           ///< initial rms speed (m/s); 0: sqrt(k/m_A) * r_A * 0.01
   /// Relaxation of the captured states: "fire" (FIRE minimisation of the elastic energy,
-  /// default: same C*, p and K as damped dynamics within 0.1% at 30-100x less cost,
-  /// docs/validation.md) or "damped" (the paper's damped dynamics at constant volume).
+  /// default: the same C*, p and K as damped dynamics at far less cost, docs/validation.md) or "damped" (the paper's damped dynamics at constant volume).
   std::string relax_method = "fire";
   double relax_ke_ratio = 1e-9;     ///< damped: stop when E_kin / E_pot below this ...
   double relax_force_tol = 1e-6;    ///< ... and max |F_i| / <|f_c|> below this (FIRE: this alone)
@@ -50,8 +49,8 @@ struct ProtocolConfig {
   bool remove_fines_state = true;   ///< also measure K with all B removed (beta -> 1 limit)
   /// Method of the bulk modulus in column K (and K_beta1), named in column K_method:
   /// "perturbation" (the paper's: relax again after a volumetric step dnu; default: on the
-  /// paper-scale states it agrees with the linear response to a median 1.4e-3 and is a median
-  /// 3.3x faster, docs/equilibrium.md section 8) or "linear" (linear response of the static
+  /// paper-scale states it agrees with the linear response and is faster, docs/equilibrium.md
+  /// section 8) or "linear" (linear response of the static
   /// contact network, section 4: the better choice near jamming, where the finite step unjams
   /// or rearranges the packing). K_perturbation* / K_linear* hold each method's own values.
   /// When the chosen method fails (the perturbed relaxation does not converge, the linear

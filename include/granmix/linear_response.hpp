@@ -102,7 +102,7 @@ std::array<double, 3> network_pressure(const ContactNetwork& net, std::span<cons
 struct LinearResponseOptions {
   /// Non-affine solve of H w = -Xi on the translation-pinned system: "cg" (Eigen conjugate
   /// gradient, Jacobi preconditioner), "ldlt" (Eigen SimplicialLDLT, AMD ordering; the
-  /// factorisation of a 3D periodic packing fills in: 5x slower than cg at N = 1050) or "auto"
+  /// factorisation of a 3D periodic packing fills in, docs/equilibrium.md) or "auto"
   /// (cg, and ldlt if cg does not converge).
   std::string solver = "auto";
   double cg_tolerance = 1e-12;  ///< relative residual of the CG solve

@@ -33,8 +33,8 @@ struct SystemOptions {
   /// Re-sort particle storage by grid cell every this many list rebuilds (0 = never).
   int sort_every_rebuilds = 20;
   /// The force loop prefetches the data of pairs ahead in the list for systems of at least
-  /// this many particles (data beyond the caches: 25% faster at 1.28M particles; cache-resident
-  /// systems lose 2-6% by it). Changes no result, only speed.
+  /// this many particles: it pays when the particle data are beyond the caches and costs when
+  /// they are not (docs/performance.md, "Out of cache"). Changes no result, only speed.
   std::size_t prefetch_min_particles = std::size_t(1) << 17;
 };
 
