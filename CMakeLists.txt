@@ -11,8 +11,9 @@ endif()
 
 option(GRANMIX_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 option(GRANMIX_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
-option(GRANMIX_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(GRANMIX_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# inside another project (add_subdirectory), only the libraries and the CLI are built by default
+option(GRANMIX_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(GRANMIX_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
 option(GRANMIX_WITH_PORES "Build the CGAL pore analyser" ON)
 option(GRANMIX_WITH_SUNDIALS "Build the SUNDIALS equilibrium check and integrators" ON)
 option(GRANMIX_FUZZ "Build the libFuzzer targets in fuzz/ (clang; docs/fuzzing.md)" OFF)
@@ -45,29 +46,47 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
 # Version string recorded in every run's output.
-execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE GRANMIX_GIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 if(NOT GRANMIX_GIT)
   set(GRANMIX_GIT "unknown")
 endif()
 
-# ---- the engine and everything that needs neither CGAL nor SUNDIALS ----
-file(GLOB GRANMIX_CORE_SOURCES CONFIGURE_DEPENDS
-     src/core/*.cpp src/contact/*.cpp src/integrate/*.cpp src/io/*.cpp
-     src/protocol/*.cpp src/analysis/*.cpp)
-configure_file(src/core/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
-add_library(granmix_core STATIC ${GRANMIX_CORE_SOURCES} ${CMAKE_BINARY_DIR}/generated/version.cpp)
-target_include_directories(granmix_core PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(granmix_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-                      PRIVATE HDF5::HDF5 ZLIB::ZLIB tomlplusplus::tomlplusplus)
+# ---- one library per module of src/, linked in the direction docs/design.md draws ----
+#   contact -> core -> {integrate, io, analysis} -> protocol -> {pores, equilibrium} -> apps
+# (A -> B: B uses A). Static libraries are linked in that order, so a module that calls into a
+# module above it leaves an undefined symbol and the link fails.
+function(granmix_module name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(granmix_${name} STATIC ${srcs} ${ARGN})
+  target_include_directories(granmix_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(granmix_${name} PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+  target_compile_features(granmix_${name} PUBLIC cxx_std_20)
+endfunction()
+configure_file(src/core/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp @ONLY)
+granmix_module(contact)
+granmix_module(core ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
+target_link_libraries(granmix_core PUBLIC granmix_contact)
+granmix_module(integrate)
+target_link_libraries(granmix_integrate PUBLIC granmix_core)
+granmix_module(io)
+target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE HDF5::HDF5 ZLIB::ZLIB)
+granmix_module(analysis)
+target_link_libraries(granmix_analysis PUBLIC granmix_core)
+granmix_module(protocol)
+target_link_libraries(granmix_protocol PUBLIC granmix_integrate granmix_io granmix_analysis
+                      PRIVATE tomlplusplus::tomlplusplus)
+# everything that needs neither CGAL nor SUNDIALS
+add_library(granmix_engine INTERFACE)
+target_link_libraries(granmix_engine INTERFACE granmix_protocol)
 
 # ---- pore analyser (CGAL stays in here) ----
 if(GRANMIX_WITH_PORES)
   find_package(CGAL REQUIRED)
   file(GLOB GRANMIX_PORES_SOURCES CONFIGURE_DEPENDS src/pores/*.cpp)
   add_library(granmix_pores STATIC ${GRANMIX_PORES_SOURCES})
-  target_include_directories(granmix_pores PRIVATE ${CMAKE_SOURCE_DIR}/src)
-  target_link_libraries(granmix_pores PUBLIC granmix_core PRIVATE CGAL::CGAL)
+  target_include_directories(granmix_pores PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(granmix_pores PUBLIC granmix_analysis PRIVATE CGAL::CGAL)
   target_compile_definitions(granmix_pores PUBLIC GRANMIX_HAVE_PORES=1)
 endif()
 
@@ -77,8 +96,8 @@ if(GRANMIX_WITH_SUNDIALS)
   file(GLOB GRANMIX_SUNDIALS_SOURCES CONFIGURE_DEPENDS src/equilibrium/*.cpp)
   if(GRANMIX_SUNDIALS_SOURCES)
     add_library(granmix_sundials STATIC ${GRANMIX_SUNDIALS_SOURCES})
-    target_include_directories(granmix_sundials PRIVATE ${CMAKE_SOURCE_DIR}/src)
-    target_link_libraries(granmix_sundials PUBLIC granmix_core
+    target_include_directories(granmix_sundials PRIVATE ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(granmix_sundials PUBLIC granmix_integrate granmix_analysis
                           PRIVATE SUNDIALS::kinsol SUNDIALS::cvode SUNDIALS::nvecserial
                                   SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolspgmr)
     target_compile_definitions(granmix_sundials PUBLIC GRANMIX_HAVE_SUNDIALS=1)
@@ -99,14 +118,25 @@ if(NOT TARGET granmix_sundials)
   list(FILTER GRANMIX_APP_SOURCES EXCLUDE REGEX "cmd_(certify|equilibrium)[^/]*\\.cpp$")
 endif()
 add_executable(granmix ${GRANMIX_APP_SOURCES})
-target_include_directories(granmix PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/apps)
-target_link_libraries(granmix PRIVATE granmix_core CLI11::CLI11 tomlplusplus::tomlplusplus)
+target_include_directories(granmix PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/apps)
+target_link_libraries(granmix PRIVATE granmix_engine CLI11::CLI11 tomlplusplus::tomlplusplus)
 if(TARGET granmix_pores)
   target_link_libraries(granmix PRIVATE granmix_pores)
 endif()
 if(TARGET granmix_sundials)
   target_link_libraries(granmix PRIVATE granmix_sundials)
 endif()
+
+# for another project: add_subdirectory(granmix) and target_link_libraries(x PRIVATE granmix::granmix)
+add_library(granmix_all INTERFACE)
+target_link_libraries(granmix_all INTERFACE granmix_engine)
+if(TARGET granmix_pores)
+  target_link_libraries(granmix_all INTERFACE granmix_pores)
+endif()
+if(TARGET granmix_sundials)
+  target_link_libraries(granmix_all INTERFACE granmix_sundials)
+endif()
+add_library(granmix::granmix ALIAS granmix_all)
 
 if(GRANMIX_BUILD_TESTS)
   enable_testing()

@@ -9,10 +9,10 @@ function(granmix_test part)
   endif()
   # skip_guard.cpp: a skip is a failure unless it is GRANMIX_OPTIONAL_SKIP("reason")
   add_executable(test_${part} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/skip_guard.cpp)
-  target_include_directories(test_${part} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(test_${part} PRIVATE granmix_core GTest::gtest_main ${ARGN})
+  target_include_directories(test_${part} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${part} PRIVATE granmix_engine GTest::gtest_main ${ARGN})
   # tests read only the source tree (tests/data/) and the build tree, never ../shared
-  target_compile_definitions(test_${part} PRIVATE GRANMIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  target_compile_definitions(test_${part} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              GRANMIX_EXE="$<TARGET_FILE:granmix>")
   add_dependencies(test_${part} granmix)  # the CLI tests run it: never absent, so never skipped
   gtest_discover_tests(test_${part} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -25,7 +25,26 @@ add_test(NAME tests_skip_only_optional
 # The figures quoted in README.md and docs/*.md against the committed data (docs/data/).
 find_program(GRANMIX_DOC_PYTHON3 NAMES python3)
 if(GRANMIX_DOC_PYTHON3)
-  add_test(NAME doc_figures COMMAND ${GRANMIX_DOC_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/check_doc_figures.py ${CMAKE_SOURCE_DIR})
+  add_test(NAME doc_figures COMMAND ${GRANMIX_DOC_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_doc_figures.py ${PROJECT_SOURCE_DIR})
+endif()
+
+# Each module library calls only into the modules below it (docs/design.md): checked on the
+# archives' symbols, since a static link resolves a wrong-way call silently when both are linked.
+if(GRANMIX_DOC_PYTHON3)
+  set(_layers
+      contact=$<TARGET_FILE:granmix_contact>
+      core=$<TARGET_FILE:granmix_core>:contact
+      integrate=$<TARGET_FILE:granmix_integrate>:core,contact
+      io=$<TARGET_FILE:granmix_io>:core,contact
+      analysis=$<TARGET_FILE:granmix_analysis>:core,contact
+      protocol=$<TARGET_FILE:granmix_protocol>:integrate,io,analysis,core,contact)
+  if(TARGET granmix_pores)
+    list(APPEND _layers pores=$<TARGET_FILE:granmix_pores>:analysis,core,contact)
+  endif()
+  if(TARGET granmix_sundials)
+    list(APPEND _layers equilibrium=$<TARGET_FILE:granmix_sundials>:integrate,analysis,core,contact)
+  endif()
+  add_test(NAME module_layering COMMAND ${GRANMIX_DOC_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py ${_layers})
 endif()
 
 granmix_test(core)
@@ -54,7 +73,7 @@ endif()
 find_program(GRANMIX_JUPYTER_NBCONVERT jupyter-nbconvert)
 if(GRANMIX_JUPYTER_NBCONVERT)
   add_test(NAME notebooks
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/run_notebooks.sh ${CMAKE_SOURCE_DIR}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/run_notebooks.sh ${PROJECT_SOURCE_DIR}
                    ${GRANMIX_JUPYTER_NBCONVERT} $<TARGET_FILE:granmix>)
   set_tests_properties(notebooks PROPERTIES TIMEOUT 300)
 endif()
