@@ -1,3 +1,5 @@
+// Time steppers (include/granmix/integrator.hpp): velocity Verlet with the velocity predictor
+// and the fused integration pass, and the stepper registry.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>

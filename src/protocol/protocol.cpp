@@ -1,3 +1,5 @@
+// Protocol stages of the Driver (include/granmix/protocol.hpp): run, deform_to, relax, the
+// stability check, and the static residual and pressure by contact type.
 #include <algorithm>
 #include <cmath>
 #include <sstream>
