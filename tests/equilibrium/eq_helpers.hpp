@@ -4,6 +4,7 @@
 // GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen's dense
 // kernels are inlined with -march=native (a false positive in avx512fintrin.h).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -110,6 +111,23 @@ inline double stiffness_matrix_fd_error(const ContactNetwork& net, const std::ve
           maxerr = std::max(maxerr, std::abs(-(Fp[q][d] - Fm[q][d]) / (2 * h) - H(3 * q + d, 3 * p + c)));
     }
   return maxerr / H.cwiseAbs().maxCoeff();
+}
+
+/// Pressures by contact type of the frozen network strained affinely by exp(+eps) and exp(-eps)
+/// (linear strain) and re-balanced by Newton to `ftol`: {P(+eps), P(-eps)}. Throws if Newton
+/// fails.
+inline std::array<std::array<double, 3>, 2> frozen_strained_pressures(const ContactNetwork& net, double eps,
+                                                                      double ftol) {
+  std::array<std::array<double, 3>, 2> out{};
+  for (int side = 0; side < 2; ++side) {
+    const ContactNetwork sn = scaled_network(net, std::exp(side == 0 ? eps : -eps));
+    NewtonOptions no;
+    no.ftol = ftol;
+    const NewtonResult nr = solve_force_balance(sn, no);
+    if (!nr.converged) throw std::runtime_error("frozen_strained_pressures: " + nr.flag_name + " " + nr.message);
+    out[side] = network_pressure(sn, nr.u);
+  }
+  return out;
 }
 
 /// A static jammed packing: random overlapping state, FIRE to `fire_tol`, then (optionally)

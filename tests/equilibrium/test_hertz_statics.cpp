@@ -78,16 +78,8 @@ TEST(HertzStatics, LinearResponseMatchesFrozenContactNewtonAndThePerturbation) {
   EXPECT_NEAR(K.K_energy / K.K - 1, 0, 1e-6);
   // frozen contacts, strained by +-eps and re-balanced by Newton: exact up to O(eps^2)
   const double eps = 1e-7;
-  double Pp = 0, Pm = 0;
-  for (int sgn : {+1, -1}) {
-    const ContactNetwork sn = scaled_network(net, std::exp(sgn * eps));
-    NewtonOptions no;
-    no.ftol = 1e-13;
-    const NewtonResult nr = solve_force_balance(sn, no);
-    ASSERT_TRUE(nr.converged) << nr.flag_name << " " << nr.message;
-    const auto P = network_pressure(sn, nr.u);
-    (sgn > 0 ? Pp : Pm) = P[0] + P[1] + P[2];
-  }
+  const auto Pf = frozen_strained_pressures(net, eps, 1e-13);
+  const double Pp = Pf[0][0] + Pf[0][1] + Pf[0][2], Pm = Pf[1][0] + Pf[1][1] + Pf[1][2];
   const double Kfd = -(Pp - Pm) / (6 * eps) / s.material.hertz_stiffness;  // K' / k_h
   EXPECT_NEAR(K.K / Kfd - 1, 0, 1e-4);
   // the paper's perturbation: d nu = 1.5e-4 each way, FIRE, K = nu dP/dnu / k_h

@@ -120,16 +120,9 @@ TEST(LinearResponse, JammedPackingMatchesFrozenContactNewton) {
   EXPECT_LT(K.K, 0.9 * K.K_affine);            // ... which softens the packing
   EXPECT_NEAR(K.K_energy / K.K - 1, 0, 1e-8);  // energy and pressure routes agree at equilibrium
   const double eps = 1e-6;  // linear strain; eps_v = 3 eps
-  std::array<double, 3> Pp{}, Pm{};
-  for (int sgn : {+1, -1}) {
-    const ContactNetwork sn = scaled_network(net, std::exp(sgn * eps));
-    NewtonOptions no;
-    no.ftol = 1e-12;
-    const NewtonResult nr = solve_force_balance(sn, no);
-    ASSERT_TRUE(nr.converged) << nr.flag_name << " " << nr.message;
-    std::vector<Vec3> u(nr.u);
-    (sgn > 0 ? Pp : Pm) = network_pressure(sn, u);
-  }
+  const auto P = frozen_strained_pressures(net, eps, 1e-12);
+  const std::array<double, 3>& Pp = P[0];
+  const std::array<double, 3>& Pm = P[1];
   const double scale = 2 * rA / s.material.stiffness;
   double Kfd = 0.0;
   for (int t = 0; t < 3; ++t) {
