@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/temp_dir.hpp"
+
 namespace granmix::testing {
 
 struct CliResult {
@@ -19,20 +21,7 @@ struct CliResult {
   std::string out, err;
 };
 
-struct CliDir {
-  std::filesystem::path path;
-  CliDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = std::filesystem::temp_directory_path() /
-           ("granmix_cli_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~CliDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& n) const { return (path / n).string(); }
+struct CliDir : TestDir {
   std::string write(const std::string& n, const std::string& text) const {
     std::ofstream(file(n)) << text;
     return file(n);
@@ -56,12 +45,6 @@ struct CliDir {
     std::filesystem::remove(o);
     std::filesystem::remove(e);
     return r;
-  }
-  /// Files in the directory (the test's own inputs included).
-  std::size_t entries() const {
-    std::size_t n = 0;
-    for ([[maybe_unused]] const auto& x : std::filesystem::directory_iterator(path)) ++n;
-    return n;
   }
 };
 

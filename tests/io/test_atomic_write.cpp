@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "support/temp_dir.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/xdmf.hpp"
@@ -28,25 +29,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = fs::temp_directory_path() / ("granmix_aw_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-  std::vector<std::string> names() const {
-    std::vector<std::string> v;
-    for (const auto& e : fs::directory_iterator(path)) v.push_back(e.path().filename().string());
-    return v;
-  }
-};
+using TempDir = granmix::testing::TestDir;
 
 std::string slurp(const std::string& p) {
   std::ifstream in(p, std::ios::binary);

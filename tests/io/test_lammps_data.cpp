@@ -9,6 +9,7 @@
 #include <fstream>
 #include <set>
 
+#include "support/temp_dir.hpp"
 #include "granmix/snapshot.hpp"
 #include "support/data.hpp"
 
@@ -16,20 +17,7 @@ using namespace granmix;
 
 namespace {
 
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = std::filesystem::temp_directory_path() /
-           ("granmix_lmp_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& n) const { return (path / n).string(); }
-};
+using TempDir = granmix::testing::TestDir;
 
 /// gunzips a shipped LAMMPS data file (tests/data/NAME.gz) into `dir`.
 std::string shipped(const TempDir& d, const std::string& name) {

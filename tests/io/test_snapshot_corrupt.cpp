@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "support/temp_dir.hpp"
 #include "granmix/snapshot.hpp"
 
 using namespace granmix;
@@ -40,20 +41,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = fs::temp_directory_path() / ("granmix_bad_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& n) const { return (path / n).string(); }
-};
+using TempDir = granmix::testing::TestDir;
 
 std::vector<char> slurp(const std::string& p) {
   std::ifstream in(p, std::ios::binary);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "support/temp_dir.hpp"
 #include "granmix/snapshot.hpp"
 
 using namespace granmix;
@@ -40,26 +41,7 @@ Snapshot small() {
 }
 
 /// A fresh directory per test under the temp dir, removed at the end.
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = std::filesystem::temp_directory_path() /
-           ("granmix_io_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-  std::size_t entries() const {
-    std::size_t n = 0;
-    for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(path)) ++n;
-    return n;
-  }
-};
+using TempDir = granmix::testing::TestDir;
 std::string tmpfile(const std::string& name) { return (std::filesystem::temp_directory_path() / name).string(); }
 
 // ---------------------------------------------------------------------------------------------

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "support/temp_dir.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/xdmf.hpp"
 
@@ -137,12 +138,7 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-fs::path temp_dir(const std::string& tag) {
-  fs::path d = fs::temp_directory_path() / ("granmix_xdmf_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& tag) { return granmix::testing::empty_temp_dir("granmix_xdmf_" + tag); }
 
 void check_item(const std::vector<Element>& els, int parent, const std::string& dims, const std::string& type,
                 const std::string& precision, const std::string& ref) {

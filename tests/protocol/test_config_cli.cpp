@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "granmix/config.hpp"
 
 namespace fs = std::filesystem;
@@ -44,12 +45,7 @@ Result run_granmix(const std::string& args, const fs::path& dir, const std::stri
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return granmix::testing::empty_temp_dir(name); }
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "granmix/config.hpp"
 
 namespace fs = std::filesystem;
@@ -27,12 +28,7 @@ std::string load_error(const std::string& path) {
   return "";
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return granmix::testing::empty_temp_dir(name); }
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "granmix/config.hpp"
 
 namespace granmix::testing {
@@ -13,11 +14,5 @@ inline RunConfig small_run_config(const std::string& extra_protocol_lines = "") 
                       extra_protocol_lines);
 }
 
-/// An empty directory under the system's temporary folder.
-inline std::filesystem::path fresh_temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / name;
-  std::filesystem::remove_all(dir);
-  return dir;
-}
 
 }  // namespace granmix::testing
