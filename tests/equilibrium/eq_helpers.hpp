@@ -130,6 +130,23 @@ inline std::array<std::array<double, 3>, 2> frozen_strained_pressures(const Cont
   return out;
 }
 
+/// The paper's perturbation measurement as a central difference: the box of `s` (at volume
+/// fraction nu0) compressed and expanded to nu0 +- dnu, each FIRE-relaxed to 1e-10, then
+/// nu0 dP/dnu (Pa). Throws if a relaxation does not converge.
+inline double perturbation_nu_dP_dnu(const Snapshot& s, double nu0, double dnu) {
+  double P[2];
+  for (int side = 0; side < 2; ++side) {
+    System sys(s);
+    const double f = std::cbrt(nu0 / (nu0 + (side == 0 ? dnu : -dnu)));  // linear scale factor of the box
+    sys.scale_box({f, f, f});
+    FireOptions fo;
+    fo.residual_tol = 1e-10;
+    if (!fire_relax(sys, fo).converged) throw std::runtime_error("perturbation_nu_dP_dnu: FIRE did not converge");
+    P[side] = sys.pressure();
+  }
+  return nu0 * (P[0] - P[1]) / (2 * dnu);
+}
+
 /// A static jammed packing: random overlapping state, FIRE to `fire_tol`, then (optionally)
 /// the Newton polish of the certificate.
 inline Snapshot jammed_packing(int n_a, int n_b, double size_ratio, double nu, std::uint64_t seed,

@@ -83,24 +83,8 @@ TEST(HertzStatics, LinearResponseMatchesFrozenContactNewtonAndThePerturbation) {
   const double Kfd = -(Pp - Pm) / (6 * eps) / s.material.hertz_stiffness;  // K' / k_h
   EXPECT_NEAR(K.K / Kfd - 1, 0, 1e-4);
   // the paper's perturbation: d nu = 1.5e-4 each way, FIRE, K = nu dP/dnu / k_h
-  const double nu0 = s.radius.empty() ? 0 : [&] {
-    double v = 0;
-    for (double r : s.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
-    return v / s.box.volume();
-  }();
-  const double dnu = 1.5e-4;
-  double P[2];
-  for (int side = 0; side < 2; ++side) {
-    System sys(s);
-    const double f = std::cbrt(nu0 / (nu0 + (side == 0 ? dnu : -dnu)));
-    sys.scale_box({f, f, f});
-    FireOptions fo;
-    fo.residual_tol = 1e-10;
-    const FireResult fr = fire_relax(sys, fo);
-    ASSERT_TRUE(fr.converged);
-    P[side] = sys.pressure();
-  }
-  const double Kpert = nu0 * (P[0] - P[1]) / (2 * dnu) / s.material.hertz_stiffness;
+  const double nu0 = System(s).volume_fraction(), dnu = 1.5e-4;
+  const double Kpert = perturbation_nu_dP_dnu(s, nu0, dnu) / s.material.hertz_stiffness;
   std::printf("Hertz nu=%.3f, p = P/k_h = %.3e: K linear response %.6e, frozen Newton %.6e, perturbation %.6e "
               "(rel. %.2e), affine %.6e\n",
               nu0, K.P / s.material.hertz_stiffness, K.K, Kfd, Kpert, Kpert / K.K - 1, K.K_affine);

@@ -144,19 +144,7 @@ TEST(LinearResponse, JammedPackingMatchesPaperPerturbation) {
   const BulkModulus K = linear_bulk_modulus(s);
   ASSERT_TRUE(K.ok);
   const double nu0 = 0.70, dnu = 1.5e-4;
-  double P[2];
-  for (int side = 0; side < 2; ++side) {
-    System sys(s);
-    const double nu = nu0 + (side == 0 ? dnu : -dnu);
-    const double f = std::cbrt(nu0 / nu);  // linear scale factor of the box
-    sys.scale_box({f, f, f});
-    FireOptions fo;
-    fo.residual_tol = 1e-10;
-    const FireResult fr = fire_relax(sys, fo);
-    ASSERT_TRUE(fr.converged);
-    P[side] = sys.pressure();
-  }
-  const double Kfd = (2 * rA / s.material.stiffness) * nu0 * (P[0] - P[1]) / (2 * dnu);
+  const double Kfd = (2 * rA / s.material.stiffness) * perturbation_nu_dP_dnu(s, nu0, dnu);
   std::printf("paper perturbation (d nu = %.1e, FIRE 1e-10): K = %.6f, linear response %.6f (rel. diff %.2e)\n", dnu,
               Kfd, K.K, Kfd / K.K - 1);
   EXPECT_NEAR(Kfd / K.K - 1, 0, 0.02);
