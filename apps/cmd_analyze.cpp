@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/analysis.hpp"
 #include "granmix/detector.hpp"
 #include "granmix/snapshot.hpp"

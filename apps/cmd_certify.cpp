@@ -11,7 +11,8 @@
 
 #include "command.hpp"
 #include "degenerate.hpp"
-#include "granmix/equilibrium.hpp"
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/kinsol_certificate.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/snapshot.hpp"

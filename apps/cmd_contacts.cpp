@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/detector.hpp"
 #include "granmix/snapshot.hpp"
 

@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/lammps_data.hpp"
 #include "granmix/snapshot.hpp"
 
 namespace granmix::cli {

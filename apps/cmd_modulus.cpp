@@ -10,6 +10,7 @@
 
 #include "command.hpp"
 #include "degenerate.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/config.hpp"
 #include "granmix/run.hpp"
 #include "granmix/snapshot.hpp"

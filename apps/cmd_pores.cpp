@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/pores.hpp"
 #include "granmix/snapshot.hpp"
 

@@ -10,7 +10,7 @@
 #include "granmix/mixture.hpp"
 #include "granmix/run.hpp"
 #ifdef GRANMIX_HAVE_SUNDIALS
-#include "granmix/equilibrium.hpp"
+#include "granmix/kinsol_certificate.hpp"
 #endif
 
 namespace granmix::cli {

@@ -7,6 +7,7 @@
 
 #include "command.hpp"
 #include "degenerate.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/integrator.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/snapshot.hpp"

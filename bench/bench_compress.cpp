@@ -20,6 +20,7 @@
 #include <cstring>
 #include <string>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/integrator.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "granmix/lammps_data.hpp"
 #include "granmix/snapshot.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

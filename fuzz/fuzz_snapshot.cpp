@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/snapshot.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,6 +1,6 @@
 // The equilibrium certificate as the runner sees it: a hook that certifies one relaxed state
 // and may return its Newton-polished positions. The runner (granmix/run.hpp, RunOptions::
-// certify) calls it; the KINSOL certificate (granmix/equilibrium.hpp, kinsol_certifier)
+// certify) calls it; the KINSOL certificate (granmix/kinsol_certificate.hpp, kinsol_certifier)
 // provides it, so that granmix_core stays free of SUNDIALS.
 #pragma once
 #include <functional>

@@ -1,4 +1,6 @@
 // Contact detection: every detector answers the same question behind one interface.
+// Code: the interface and make_detector in src/contact/detector.cpp, one file per detector
+// (brute_force.cpp, hgrid.cpp; the cell list is hgrid with one level).
 #pragma once
 #include <cstdint>
 #include <memory>

@@ -2,7 +2,7 @@
 // of the non-rattlers, its net forces, its stiffness matrix H (analytic, with the geometric
 // pre-stress term) and the bulk modulus from affine strain minus non-affine relaxation,
 // split into AA, AB and BB parts (paper section "Bulk modulus", Eq. Bmeasure).
-// Eigen only; the KINSOL certificate (granmix/equilibrium.hpp) builds on the same network.
+// Eigen only; the KINSOL certificate (granmix/kinsol_certificate.hpp) builds on the same network.
 #pragma once
 #include <Eigen/SparseCore>
 #include <array>
@@ -47,7 +47,7 @@ struct ContactNetwork {
   double rattler_force_max = 0.0;       ///< N, largest elastic force in those contacts
   /// N, per non-rattler (local index): the summed elastic force k delta n of its contacts with
   /// rattlers in the reference state. The equilibrium certificate adds it to the bond forces as
-  /// a fixed external load (granmix/equilibrium.hpp, NewtonOptions::rattler_loads): the relaxed
+  /// a fixed external load (granmix/kinsol_certificate.hpp, NewtonOptions::rattler_loads): the relaxed
   /// state was balanced with these contacts, and rattlers do not move in the solve.
   /// network_forces and the linear response do not use it.
   std::vector<Vec3> rattler_load;

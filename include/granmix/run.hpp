@@ -1,6 +1,8 @@
 // The study of one mixture (`granmix run`) and of a grid of mixtures (`granmix sweep`):
 // the protocol stages in order, analysis of every relaxed state, bulk modulus by perturbation,
 // checkpoints so that an interrupted run resumes without losing finished work.
+// Code: src/protocol/run.cpp (one run), sweep.cpp (the grid), predictions.cpp (the paper's
+// predictions next to the measurements), with the stages and tables beside them in src/protocol.
 #pragma once
 #include <functional>
 #include <map>
@@ -19,7 +21,7 @@ struct RunOptions {
   bool progress = true;  ///< progress line on stderr when it is a terminal
   std::string label;     ///< shown in the progress line
   /// Equilibrium certificate of a relaxed state, called as certify(state, want_polished)
-  /// (the app plugs in the SUNDIALS/KINSOL one, kinsol_certifier() in equilibrium.hpp;
+  /// (the app plugs in the SUNDIALS/KINSOL one, kinsol_certifier() in kinsol_certificate.hpp;
   /// granmix_core stays free of SUNDIALS). Empty: no certificate, and
   /// protocol.accept_polished = true is refused.
   using Certifier = granmix::Certifier;  // granmix/certifier.hpp

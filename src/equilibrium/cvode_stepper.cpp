@@ -9,7 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "granmix/equilibrium.hpp"
+#include "granmix/cvode_stepper.hpp"
 
 namespace granmix {
 

@@ -18,7 +18,7 @@
 #include <utility>
 
 #include "granmix/detector.hpp"
-#include "granmix/equilibrium.hpp"
+#include "granmix/kinsol_certificate.hpp"
 
 namespace granmix {
 

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "granmix/lammps_data.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 

@@ -5,6 +5,7 @@
 // run directory are listed in run_dir.hpp; the stages' settings are in stages.hpp, the bulk
 // modulus in bulk_modulus.cpp, the certificate policy in certify_policy.cpp and the tables in
 // states_table.cpp.
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/run.hpp"
 
 #include <algorithm>

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "apps/cli.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/detector.hpp"
 #include "granmix/snapshot.hpp"
 #include "support/packing.hpp"

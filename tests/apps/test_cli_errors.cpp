@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/cli.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/box.hpp"
 #include "support/packing.hpp"

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "apps/cli.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/snapshot.hpp"
 #include "support/packing.hpp"
 

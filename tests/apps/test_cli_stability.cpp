@@ -8,6 +8,7 @@
 #include <string>
 
 #include "apps/cli.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/box.hpp"
 #include "granmix/snapshot.hpp"
 #include "support/packing.hpp"

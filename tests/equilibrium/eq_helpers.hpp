@@ -11,7 +11,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "granmix/equilibrium.hpp"
+#include "granmix/kinsol_certificate.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/snapshot.hpp"

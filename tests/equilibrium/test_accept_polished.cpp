@@ -5,7 +5,8 @@
 #include <filesystem>
 
 #include "eq_helpers.hpp"
-#include "granmix/equilibrium.hpp"
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/kinsol_certificate.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/run.hpp"
 #include "support/small_run.hpp"

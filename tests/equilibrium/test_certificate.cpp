@@ -8,7 +8,7 @@
 #include <random>
 
 #include "eq_helpers.hpp"
-#include "granmix/equilibrium.hpp"
+#include "granmix/kinsol_certificate.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/detector.hpp"
 #include "granmix/linear_response.hpp"

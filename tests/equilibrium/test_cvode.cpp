@@ -8,7 +8,7 @@
 #include <random>
 
 #include "eq_helpers.hpp"
-#include "granmix/equilibrium.hpp"
+#include "granmix/cvode_stepper.hpp"
 #include "granmix/fire.hpp"
 
 using namespace granmix;

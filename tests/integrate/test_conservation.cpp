@@ -28,6 +28,7 @@
 #include <filesystem>
 #include <random>
 
+#include "granmix/lammps_data.hpp"
 #include "granmix/integrator.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"

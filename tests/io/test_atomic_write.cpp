@@ -20,6 +20,8 @@
 #include <vector>
 
 #include "support/temp_dir.hpp"
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/lammps_data.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/xdmf.hpp"

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/lammps_data.hpp"
 #include "granmix/snapshot.hpp"
 
 using namespace granmix;

@@ -10,6 +10,8 @@
 #include <set>
 
 #include "support/temp_dir.hpp"
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/lammps_data.hpp"
 #include "granmix/snapshot.hpp"
 #include "support/data.hpp"
 

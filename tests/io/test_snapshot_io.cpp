@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "support/temp_dir.hpp"
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/snapshot.hpp"
 
 using namespace granmix;

@@ -11,6 +11,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/snapshot.hpp"
 
 using namespace granmix;

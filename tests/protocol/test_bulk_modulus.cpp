@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/run.hpp"

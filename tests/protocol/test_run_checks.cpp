@@ -14,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "granmix/snapshot_hdf5.hpp"
 #include "granmix/fire.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/mixture.hpp"

@@ -18,6 +18,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "granmix/snapshot_hdf5.hpp"
+#include "granmix/lammps_data.hpp"
 #include "granmix/integrator.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
