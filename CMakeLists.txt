@@ -56,12 +56,17 @@ endif()
 #   contact -> core -> {integrate, io, analysis} -> protocol -> {pores, equilibrium} -> apps
 # (A -> B: B uses A). Static libraries are linked in that order, so a module that calls into a
 # module above it leaves an undefined symbol and the link fails.
+# threads inside a run: OpenMP (GCC's libgomp), docs/performance.md "Threads"
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 function(granmix_module name)
   file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   add_library(granmix_${name} STATIC ${srcs} ${ARGN})
   target_include_directories(granmix_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(granmix_${name} PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+  target_link_libraries(granmix_${name} PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads OpenMP::OpenMP_CXX)
   target_compile_features(granmix_${name} PUBLIC cxx_std_20)
+  # Eigen would parallelise its own products under OpenMP; granmix's threads are its own
+  # (results independent of the thread count), so Eigen stays serial
+  target_compile_definitions(granmix_${name} PUBLIC EIGEN_DONT_PARALLELIZE)
 endfunction()
 configure_file(src/core/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp @ONLY)
 granmix_module(contact)

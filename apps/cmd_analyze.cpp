@@ -15,6 +15,7 @@
 namespace granmix::cli {
 namespace {
 Register reg("analyze", "Static analysis of one packing (rattlers, C*, nu*, fabric, stress, ...)", [](CLI::App& app) {
+  add_threads_option(app);
   auto snap = std::make_shared<std::string>();
   auto det = std::make_shared<std::string>("hgrid");
   auto min_contacts = std::make_shared<int>(4);

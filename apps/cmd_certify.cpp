@@ -25,6 +25,7 @@ nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlo
 
 Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bulk modulus of a snapshot",
              [](CLI::App& app) {
+  add_threads_option(app);
   auto snap = std::make_shared<std::string>();
   auto opt = std::make_shared<CertificateOptions>();
   auto polish = std::make_shared<std::string>();

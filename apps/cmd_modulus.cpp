@@ -20,6 +20,7 @@ namespace {
 
 Register reg("modulus", "Bulk modulus of a relaxed snapshot: linear response, the paper's perturbation, or both",
              [](CLI::App& app) {
+  add_threads_option(app);
   struct Opt { std::string snap, cfg, method = "both"; };
   auto o = std::make_shared<Opt>();
   app.add_option("snapshot", o->snap, "HDF5 snapshot of a relaxed state (e.g. a run's state_nu*.h5)")->required();

@@ -21,6 +21,7 @@ nlohmann::json stats_json(const RadiusStats& s) {
 }
 
 Register reg("pores", "Pore bodies and throats of a snapshot (regular triangulation)", [](CLI::App& app) {
+  add_threads_option(app);
   auto snap = std::make_shared<std::string>();
   auto species = std::make_shared<std::string>("all");
   auto out = std::make_shared<std::string>();

@@ -16,6 +16,7 @@
 namespace granmix::cli {
 namespace {
 Register reg("step", "Run N time steps at constant volume from a snapshot (timing, continuation)", [](CLI::App& app) {
+  add_threads_option(app);
   struct Opt {
     std::string snap, out, det = "hgrid";
     long long steps = 0;

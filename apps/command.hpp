@@ -7,6 +7,7 @@
 
 #include "granmix/atomic_file.hpp"  // write_file_atomically for the commands
 #include "granmix/detector.hpp"
+#include "granmix/threads.hpp"
 
 namespace granmix::cli {
 
@@ -27,6 +28,17 @@ inline CLI::Option* add_detector_option(CLI::App& app, const std::string& name, 
   std::string list;
   for (const auto& n : detector_names()) list += (list.empty() ? "" : " | ") + n;
   return app.add_option(name, target, "contact detector: " + list)->check(CLI::IsMember(detector_names()));
+}
+
+/// `--threads N` for a command that computes: the threads of the engine (threads.hpp), set as
+/// the option is parsed. Without it OMP_NUM_THREADS decides, else every core. The results do not
+/// depend on it.
+inline CLI::Option* add_threads_option(CLI::App& app) {
+  return app
+      .add_option_function<int>("--threads", [](const int& n) { set_thread_count(n); },
+                                "threads (default: OMP_NUM_THREADS if set, else every core, here " +
+                                    std::to_string(core_count()) + "); results do not depend on it")
+      ->check(CLI::PositiveNumber);
 }
 
 struct Register {

@@ -15,7 +15,9 @@ function(granmix_test part)
   target_compile_definitions(test_${part} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              GRANMIX_EXE="$<TARGET_FILE:granmix>")
   add_dependencies(test_${part} granmix)  # the CLI tests run it: never absent, so never skipped
-  gtest_discover_tests(test_${part} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # one thread per test: ctest runs two at once on two cores, and threads that wait on a
+  # descheduled partner spin (tests/core/test_threads.cpp sets its own counts)
+  gtest_discover_tests(test_${part} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 endfunction()
 
 # No test source may skip without a stated reason (see tests/support/optional_skip.hpp).

@@ -14,6 +14,10 @@
 
 namespace granmix {
 
+namespace detail {
+class ForceBlocks;  // the threaded force loop (src/core/force_blocks.hpp)
+}
+
 /// What one force evaluation measured (over the contacts with overlap > 0).
 struct ForceStats {
   std::size_t contacts = 0;
@@ -41,6 +45,9 @@ struct SystemOptions {
 class System {
  public:
   System(const Snapshot& s, SystemOptions opt = {});
+  ~System();
+  System(System&&) noexcept;
+  System& operator=(System&&) noexcept;
 
   Particles particles;
   Box box;
@@ -50,7 +57,8 @@ class System {
   std::string stage;
 
   /// Recomputes every force (contact law + background damping). Never reorders storage (see
-  /// maintain()). The force statistics are measured in the same pass only if request_stats()
+  /// maintain()). Runs on thread_count() threads (threads.hpp) with a result that does not
+  /// depend on their number. The force statistics are measured in the same pass only if request_stats()
   /// was called since the previous evaluation; otherwise stats() measures them on demand.
   void compute_forces();
   /// The contact part of compute_forces(): adds the contact forces, with the dashpots evaluated
@@ -75,6 +83,11 @@ class System {
   const ContactLaw& contact_law() const;
   const SystemOptions& options() const { return opt_; }
   bool prefetch() const { return particles.size() >= opt_.prefetch_min_particles; }
+  /// Threads of a step's per-particle and per-pair loops: thread_count() (threads.hpp), or 1 for
+  /// systems too small for threads to pay.
+  int step_threads() const;
+  /// Blocks of the last force evaluation (force_blocks.hpp): 1 for the serial loop.
+  int force_blocks() const { return last_blocks_; }
 
   double kinetic_energy() const;  ///< J, of the peculiar velocities
   double solid_volume() const;    ///< m^3, sum of sphere volumes
@@ -103,6 +116,8 @@ class System {
  private:
   SystemOptions opt_;
   std::unique_ptr<NeighborList> nlist_;
+  std::unique_ptr<detail::ForceBlocks> blocks_;
+  int last_blocks_ = 1;
   mutable ContactLaw law_{LinearSpringDashpot(Material{})};
   mutable Material law_material_;
   mutable ForceStats stats_;

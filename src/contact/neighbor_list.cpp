@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
+#include "granmix/threads.hpp"
+
 namespace granmix {
 
 NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double near_fraction)
@@ -11,20 +15,29 @@ NeighborList::NeighborList(std::unique_ptr<Detector> det, double skin, double ne
 namespace {
 // Largest squared peculiar displacement |x_i - s x0_i|^2 (s = L/L0 componentwise): one pass
 // without an early exit, four accumulators, so that it runs at memory speed.
+// A maximum, so the threads (each over a contiguous part) give the serial result exactly.
 double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const Vec3& s) {
   const Vec3* x = p.position.data();
   const Vec3* y = x0.data();
   const std::size_t n = p.size();
-  double m[4] = {0, 0, 0, 0};
-  std::size_t i = 0;
-  for (; i + 4 <= n; i += 4)
-    for (int u = 0; u < 4; ++u) {
-      const double dx = x[i + u].x - s.x * y[i + u].x, dy = x[i + u].y - s.y * y[i + u].y,
-                   dz = x[i + u].z - s.z * y[i + u].z;
-      m[u] = std::max(m[u], dx * dx + dy * dy + dz * dz);
-    }
-  for (; i < n; ++i) m[0] = std::max(m[0], norm2(x[i] - cmul(y[i], s)));
-  return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+  const int threads = n >= 4096 ? thread_count() : 1;
+  double best = 0.0;
+#pragma omp parallel num_threads(threads) if (threads > 1) reduction(max : best)
+  {
+    const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+    const std::size_t a = n * t / nt, b = n * (t + 1) / nt;
+    double m[4] = {0, 0, 0, 0};
+    std::size_t i = a;
+    for (; i + 4 <= b; i += 4)
+      for (int u = 0; u < 4; ++u) {
+        const double dx = x[i + u].x - s.x * y[i + u].x, dy = x[i + u].y - s.y * y[i + u].y,
+                     dz = x[i + u].z - s.z * y[i + u].z;
+        m[u] = std::max(m[u], dx * dx + dy * dy + dz * dz);
+      }
+    for (; i < b; ++i) m[0] = std::max(m[0], norm2(x[i] - cmul(y[i], s)));
+    best = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+  }
+  return best;
 }
 
 // True while no pair can have closed `skin` since positions x0 in a box of edges L0: twice the

@@ -6,6 +6,9 @@
 #include <stdexcept>
 
 #include "granmix/contact_law.hpp"
+#include "core/force_blocks.hpp"
+#include "core/pair_loop.hpp"
+#include "granmix/threads.hpp"
 
 namespace granmix {
 
@@ -33,7 +36,12 @@ System::System(const Snapshot& s, SystemOptions opt) : opt_(std::move(opt)) {
   if (opt_.skin_factor < 0) throw std::invalid_argument("skin_factor must be >= 0");
   if (!(opt_.near_fraction >= 0)) throw std::invalid_argument("near_fraction must be >= 0");
   nlist_ = std::make_unique<NeighborList>(make_detector(opt_.detector), opt_.skin_factor * rmin, opt_.near_fraction);
+  blocks_ = std::make_unique<detail::ForceBlocks>();
 }
+
+System::~System() = default;
+System::System(System&&) noexcept = default;
+System& System::operator=(System&&) noexcept = default;
 
 void System::reset_masses() {
   for (std::size_t i = 0; i < particles.size(); ++i) particles.inv_mass[i] = 1.0 / material.mass(particles.radius[i]);
@@ -47,34 +55,12 @@ void System::scale_mass(std::int32_t sp, double factor) {
 
 namespace {
 
-// One pair of the generic force loop: the contact law (contact_law.hpp) on the pair geometry.
-// Returns false if the pair does not touch. fn is the normal force (N), F the force on i, dist
-// the centre distance, delta the overlap.
-struct PairForce {
-  double fn, dist, delta;
-  Vec3 F;
-};
-// What the law reads of the pair besides the overlap: nothing is loaded for a law that reads
-// nothing (Law::reads_pair_data), so the linear law's loop touches exactly the data it did
-// before the law became an interface.
-template <class Law>
-inline PairData pair_data(const Law&, double ri, double rj, const double* im, std::uint32_t i, std::uint32_t j) {
-  if constexpr (Law::reads_pair_data) return PairData{ri, rj, im[i], im[j]};
-  else return PairData{0, 0, 0, 0};
-}
-
-template <class Law>
-inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, const Law& law, const PairData& pd, PairForce& o) {
-  const double r2 = norm2(d);
-  if (r2 >= cut * cut) return false;
-  o.dist = std::sqrt(r2);
-  const double inv = 1.0 / o.dist;
-  o.delta = cut - o.dist;
-  // overlap rate d(delta)/dt = -(v_rel . d) / |d|
-  o.fn = law.normal_force(o.delta, dot(vrel, d), inv, pd);
-  o.F = (o.fn * inv) * d;
-  return true;
-}
+using detail::PairForce;
+using detail::add_scaled;
+using detail::kPrefetchAhead;
+using detail::pair_data;
+using detail::pair_force;
+using detail::sub_scaled;
 
 // The generic pair loop over the grouped neighbour list. kForces accumulates the contact
 // forces into f; kStats measures ForceStats. Two traversals of the same arrays:
@@ -82,11 +68,7 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, const Law& l
 //   Best when rows are long (dense monodisperse packings: ~6 pairs per row).
 // - flat: pair by pair, both forces stored. Best when most rows hold one or two pairs (a sea
 //   of rattling fines), where the row loop would mispredict its exit branch once per row.
-// Large systems (particle data far beyond the caches) prefetch the data of the pair
-// kPrefetchAhead places ahead in the list: the loads of x_j, v_j, r_j and f_j then overlap the
-// force arithmetic instead of stalling it. Small systems skip it (SystemOptions::
-// prefetch_min_particles): their data is cache-resident and the prefetches cost 2-6%.
-constexpr std::size_t kPrefetchAhead = 32;
+// Large systems prefetch (pair_loop.hpp, kPrefetchAhead).
 
 template <bool kForces, bool kStats, bool kRows, bool kPrefetch, class Law>
 ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box, const Law law,
@@ -131,8 +113,8 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
         // relative velocity including the affine field of the deforming box
         if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], law, pair_data(law, ri, r[j], im, i, j), pf)) continue;
         if constexpr (kForces) {
-          fi += pf.F;
-          f[j] -= pf.F;
+          add_scaled(fi, pf.s, d);
+          sub_scaled(f[j], pf.s, d);
         }
         if constexpr (kStats) account(i, j, pf);
       }
@@ -148,8 +130,8 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
       const Vec3 d = x[i] - x[j] + shift[img[k]];
       if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], law, pair_data(law, r[i], r[j], im, i, j), pf)) continue;
       if constexpr (kForces) {
-        f[i] += pf.F;
-        f[j] -= pf.F;
+        add_scaled(f[i], pf.s, d);
+        sub_scaled(f[j], pf.s, d);
       }
       if constexpr (kStats) account(i, j, pf);
     }
@@ -179,11 +161,19 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
 
 }  // namespace
 
+// Below this many particles a step is too short for threads to pay (docs/performance.md).
+constexpr std::size_t kThreadedMinParticles = 512;
+
+int System::step_threads() const {
+  return particles.size() >= kThreadedMinParticles ? thread_count() : 1;
+}
+
 void System::compute_forces() {
   const double gb = material.background_viscosity;
   const std::size_t n = particles.size();
   const Vec3* v = particles.velocity.data();
   Vec3* f = particles.force.data();
+#pragma omp parallel for schedule(static) num_threads(step_threads()) if (step_threads() > 1)
   for (std::size_t i = 0; i < n; ++i) f[i] = -gb * v[i];
   add_contact_forces(v);
 }
@@ -194,9 +184,18 @@ void System::add_contact_forces(const Vec3* v) {
     sort_due_ = true;
   const ContactLaw& law = contact_law();
   Vec3* f = particles.force.data();
+  const int threads = step_threads();
+  last_blocks_ = 1;
   if (stats_requested_) {
+    // the statistics are sums over the pairs: in the serial loop, so that they too are the
+    // same for every thread count (a sampling step in ~50)
     stats_ = pair_loop<true, true>(*nlist_, particles, v, box, law, f, prefetch());
     stats_valid_ = true;
+  } else if (threads > 1) {
+    blocks_->plan(*nlist_, particles.size(), threads);
+    blocks_->add_forces(*nlist_, particles, v, box, law, f, prefetch());
+    last_blocks_ = blocks_->blocks();
+    stats_valid_ = false;
   } else {
     pair_loop<true, false>(*nlist_, particles, v, box, law, f, prefetch());
     stats_valid_ = false;

@@ -47,10 +47,12 @@ void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
   // same pass, with that step's dt/2: v(t) = v(t-dt/2) + (dt_prev/2) a(t), exactly as its own
   // pass would have.
   const double hp = pending_h_;
+  const int threads = sys.step_threads();  // per particle: the same result on any number
   auto drift = [&](auto deform_tag, auto pending_tag) {
     constexpr bool kDeform = decltype(deform_tag)::value;
     constexpr bool kPending = decltype(pending_tag)::value;
     double vmax2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : vmax2) num_threads(threads) if (threads > 1)
     for (std::size_t i = 0; i < n; ++i) {
       double ux = v[i].x, uy = v[i].y, uz = v[i].z;
       if constexpr (kPending) {
@@ -98,7 +100,10 @@ void VelocityVerlet::sync(System& sys) {
   const Vec3* f = p.force.data();
   const double* im = p.inv_mass.data();
   const double h = pending_h_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+  const int threads = sys.step_threads();
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+  for (std::size_t i = 0; i < n; ++i) {
     const double a = h * im[i];
     v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
   }
