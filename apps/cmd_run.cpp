@@ -90,19 +90,48 @@ Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep
   auto o = add_common_options(app, "TOML configuration with a [sweep] section");
   auto combine = std::make_shared<bool>(false);
   auto rerun = std::make_shared<bool>(false);
+  auto list = std::make_shared<bool>(false);
+  auto point = std::make_shared<std::size_t>(0);
   auto* c = app.add_flag("--combine-only", *combine,
                          "start no run: combine the finished runs of the grid into DIR/states.csv (partial results)");
-  app.add_flag("--rerun-changed", *rerun,
-               "a run directory holding results of another configuration than the sweep gives it is renamed "
-               "DIR.stale-<time> (not deleted) and run again (default: an error naming the differing keys)")
-      ->excludes(c);
-  return [o, combine, rerun] {
+  auto* r = app.add_flag("--rerun-changed", *rerun,
+                         "a run directory holding results of another configuration than the sweep gives it is renamed "
+                         "DIR.stale-<time> (not deleted) and run again (default: an error naming the differing keys)");
+  r->excludes(c);
+  auto* l = app.add_flag("--list", *list,
+                         "start no run: print the grid, one line per run: INDEX DIR n_b=N seed=S status=finished|partial|todo");
+  l->excludes(c)->excludes(r);
+  app.add_option("--point", *point,
+                 "run only the grid point INDEX (0-based, as --list numbers them; a Slurm array task: "
+                 "--point $SLURM_ARRAY_TASK_ID); points run at the same time on hosts sharing DIR; no combining")
+      ->check(CLI::NonNegativeNumber)
+      ->excludes(c)
+      ->excludes(l);
+  return [o, combine, rerun, list, point, &app] {
     check_out_path(o->out);
     RunOptions ro;
     ro.progress = !o->quiet;
     ro.combine_only = *combine;
     ro.rerun_changed = *rerun;
     const RunConfig cfg = load_config(o->cfg, Check::sweep);
+    if (*list) {
+      for (const auto& p : sweep_grid(cfg, o->out))
+        std::printf("%zu %s n_b=%d seed=%llu status=%s\n", p.index, p.dir.c_str(), p.n_b,
+                    (unsigned long long)p.seed, sweep_point_status(p).c_str());
+      return;
+    }
+    if (app.count("--point")) {
+      const auto grid = sweep_grid(cfg, o->out);
+      if (*point < grid.size()) {  // the memory of this one run (run_sweep_point names a wrong index)
+        RunConfig one = cfg;
+        one.mixture.n_b = grid[*point].n_b;
+        one.mixture.seed = grid[*point].seed;
+        check_memory(one, Check::run);
+      }
+      const auto rows = run_sweep_point(cfg, o->out, self_exe(), *point, ro);
+      finish(rows, grid[*point].dir);
+      return;
+    }
     if (!ro.combine_only) check_memory(cfg, Check::sweep);
     run_sweep(cfg, o->out, self_exe(), ro);
     finish(read_rows_csv((std::filesystem::path(o->out) / "states.csv").string()), o->out);

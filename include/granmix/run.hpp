@@ -38,6 +38,9 @@ struct RunOptions {
   /// is moved aside (renamed to DIR.stale-<UTC time>, never deleted) and run again; without
   /// this the sweep stops with an error naming the slots and the differing keys.
   bool rerun_changed = false;
+  /// Sweep only: arguments added to every child `granmix run` command line (before its
+  /// CONFIG), e.g. an option the sweep command passes through to its runs.
+  std::vector<std::string> run_args;
 };
 
 /// Runs (or resumes) the protocol for cfg.mixture into `outdir`. Writes outdir/states.csv,
@@ -50,9 +53,34 @@ struct RunOptions {
 /// computed again. A start that fails before any work leaves no file behind.
 std::vector<nlohmann::json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt = {});
 
+/// One run of a sweep's grid: its index (0, 1, ...: n_b in the order of sweep.n_b, and for each
+/// n_b the seeds in the order of sweep.seeds), its mixture and its run directory
+/// OUT/runs/nb<N_B>_seed<SEED>.
+struct SweepPoint {
+  std::size_t index;
+  int n_b;
+  std::uint64_t seed;
+  std::string dir;
+};
+/// The grid of cfg.sweep with the run directories under outdir.
+std::vector<SweepPoint> sweep_grid(const RunConfig& cfg, const std::string& outdir);
+/// "finished" (run_is_finished), "partial" (run_has_results) or "todo".
+std::string sweep_point_status(const SweepPoint& p);
+
 /// Runs every (n_b, seed) of cfg.sweep as a child process `exe run ...` (cfg.sweep.jobs at a
 /// time) under outdir/runs/, skipping finished ones, then writes the combined outdir/states.csv.
+/// With opt.progress, one line per running job (run directory, stage, nu, stage ETA) read from
+/// the progress.json each child writes in its directory.
 void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::string& exe, const RunOptions& opt = {});
+/// Runs (or resumes) the one grid point `index` as a child `exe run ...`, the same run a whole
+/// sweep would make, and returns its rows; a finished point is not recomputed. Takes no lock on
+/// outdir, so the points of a grid can run at the same time (a Slurm job array), from any host
+/// that shares outdir; the child holds the lock of the point's directory, so a second process
+/// on the same point fails ("in use by pid N") without touching it. Writes nothing outside the
+/// point's directory (outdir/states.csv: run_sweep with opt.combine_only). An index outside the
+/// grid is std::invalid_argument.
+std::vector<nlohmann::json> run_sweep_point(const RunConfig& cfg, const std::string& outdir, const std::string& exe,
+                                            std::size_t index, const RunOptions& opt = {});
 
 /// Lines "section.key: STORED -> WANTED" for every key whose value differs between two
 /// configurations as this build writes them (to_toml), the [sweep] section left out.

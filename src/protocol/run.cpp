@@ -286,6 +286,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     }
     const std::string tag = RunPaths::tag(nu);
     const Snapshot captured = read_snapshot(paths.unload_snapshot(nu));
+    progress.begin_stage("relax " + tag, nu);
     StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
     json row = flatten(res.row);
     if (P.remove_fines_state) add_beta1_limit(st, res.relaxed, nu, paths, row);

@@ -4,7 +4,11 @@
 // leaves no half-written result and the same command finishes it; --combine-only starts
 // nothing; a run directory of another configuration is refused naming the keys, or with
 // --rerun-changed moved aside and run again; an --out in use is refused; an --out named like
-// an option works.
+// an option works. The grid points one at a time (--list, --point I: the tasks of a Slurm job
+// array): a point's run equals the whole sweep's; a point killed in the middle (its child, or
+// the --point process itself, like scancel or a lost node) resumes to the result of an
+// uninterrupted run; a second --point of the same index while the first runs is refused without
+// touching it; the sweep shows its runs' progress; a sweep without [sweep] is refused.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
@@ -12,10 +16,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "apps/cli.hpp"
 #include "granmix/run.hpp"
 
 namespace fs = std::filesystem;
@@ -183,4 +189,225 @@ TEST(Sweep, AnOutputDirectoryInUseIsRefusedAndADashNameWorks) {
   ::close(run_fd);
   ASSERT_EQ(sweep(cfg, out), 0) << slurp(base / "sweep.log");
   fs::remove_all(base);
+}
+
+namespace {
+
+/// The rows of two states.csv are the same results: every column but the wall times
+/// (*_seconds) holds the same value.
+void expect_same_results(const fs::path& a, const fs::path& b) {
+  const auto ra = read_rows_csv(a.string()), rb = read_rows_csv(b.string());
+  ASSERT_EQ(ra.size(), rb.size()) << a << " " << b;
+  ASSERT_FALSE(ra.empty());
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    std::size_t compared = 0;
+    for (const auto& [k, v] : ra[i].items()) {
+      if (k.size() > 8 && k.compare(k.size() - 8, 8, "_seconds") == 0) continue;  // wall times
+      ASSERT_TRUE(rb[i].contains(k)) << k;
+      const bool both_nan = v.is_number() && rb[i][k].is_number() && std::isnan(v.get<double>()) &&
+                            std::isnan(rb[i][k].get<double>());
+      if (!both_nan) EXPECT_EQ(v, rb[i][k]) << "row " << i << " column " << k;
+      ++compared;
+    }
+    EXPECT_GT(compared, 30u) << "the rows hold the results";
+    EXPECT_EQ(ra[i].size(), rb[i].size());
+  }
+}
+
+/// Whether another process holds the flock of DIR/.lock.
+bool locked(const fs::path& dir) {
+  const int fd = ::open((dir / ".lock").c_str(), O_RDWR);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  ::close(fd);
+  return held;
+}
+
+/// Starts `granmix sweep ARGS...` in the background (stdout and stderr to LOG); returns its pid.
+pid_t start_granmix(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO);
+    std::vector<char*> argv{const_cast<char*>(GRANMIX_EXE), const_cast<char*>("sweep")};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(GRANMIX_EXE, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+/// Waits (at most ~60 s) until `ready` holds; false if it never did.
+template <class F>
+bool wait_for(F ready) {
+  for (int k = 0; k < 12000; ++k) {
+    if (ready()) return true;
+    ::usleep(5000);
+  }
+  return false;
+}
+
+/// The pid recorded in DIR/.lock (the process that holds it).
+pid_t lock_holder(const fs::path& dir) { return pid_t(std::stol(slurp(dir / ".lock"))); }
+
+const char* kPoints =
+    "[mixture]\nn_a = 120\n[protocol]\nnu_states = [0.80]\nremove_fines_state = false\nrelax_max_tc = 3000\n"
+    "bulk_modulus_crosscheck = false\n[sweep]\nn_b = [6]\nseeds = [1, 2]\njobs = 2\n";
+
+}  // namespace
+
+TEST(SweepPoint, ListThenEachPointAloneThenCombineEqualsTheWholeSweep) {
+  granmix::testing::CliDir d;
+  d.write("grid.toml", kPoints);
+  auto list = d.run("sweep grid.toml --out pts --list");
+  ASSERT_EQ(list.status, 0) << list.err;
+  EXPECT_EQ(list.out,
+            "0 pts/runs/nb6_seed1 n_b=6 seed=1 status=todo\n"
+            "1 pts/runs/nb6_seed2 n_b=6 seed=2 status=todo\n");
+  EXPECT_FALSE(fs::exists(d.path / "pts")) << "--list writes nothing";
+
+  auto one = d.run("sweep grid.toml --out pts --point 1 --quiet");
+  ASSERT_EQ(one.status, 0) << one.err;
+  EXPECT_TRUE(fs::exists(d.path / "pts/runs/nb6_seed2/states.csv"));
+  EXPECT_FALSE(fs::exists(d.path / "pts/runs/nb6_seed1")) << "only the point asked for";
+  EXPECT_FALSE(fs::exists(d.path / "pts/states.csv")) << "a point does not combine";
+  EXPECT_FALSE(fs::exists(d.path / "pts/.lock")) << "a point takes no lock on OUT";
+  EXPECT_NE(one.out.find("\"states\":1"), std::string::npos) << one.out;
+  list = d.run("sweep grid.toml --out pts --list");
+  EXPECT_NE(list.out.find("1 pts/runs/nb6_seed2 n_b=6 seed=2 status=finished\n"), std::string::npos) << list.out;
+
+  // an index outside the grid: named, nothing written
+  auto bad = d.run("sweep grid.toml --out other --point 2");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.err.find("--point 2: the grid of [sweep] has 2 runs, numbered 0 to 1"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(d.path / "other"));
+  EXPECT_NE(d.run("sweep grid.toml --out pts --point 0 --combine-only").status, 0) << "--point runs, --combine-only does not";
+
+  // the combine step names the missing point, then tables both
+  auto partial = d.run("sweep grid.toml --out pts --combine-only");
+  ASSERT_EQ(partial.status, 0) << partial.err;
+  EXPECT_NE(partial.err.find("1 of 2 runs not finished, left out of states.csv: --point 0 "), std::string::npos)
+      << partial.err;
+  EXPECT_EQ(rows_in(d.path / "pts/states.csv"), 1u);
+  ASSERT_EQ(d.run("sweep grid.toml --out pts --point 0 --quiet").status, 0);
+  const auto t1 = fs::last_write_time(d.path / "pts/runs/nb6_seed2/states.csv");
+  auto again = d.run("sweep grid.toml --out pts --point 1 --quiet");
+  ASSERT_EQ(again.status, 0);
+  EXPECT_NE(again.err.find("is finished: nothing to do"), std::string::npos) << again.err;
+  EXPECT_EQ(fs::last_write_time(d.path / "pts/runs/nb6_seed2/states.csv"), t1);
+  ASSERT_EQ(d.run("sweep grid.toml --out pts --combine-only").status, 0);
+  ASSERT_EQ(d.run("sweep grid.toml --out whole --quiet").status, 0);
+  expect_same_results(d.path / "pts/states.csv", d.path / "whole/states.csv");
+}
+
+TEST(SweepPoint, AKilledPointResumesToTheResultOfAnUninterruptedRunAndASecondOneIsRefused) {
+  granmix::testing::CliDir d;
+  const fs::path cfg = d.write("grid.toml", kPoints);
+  ASSERT_EQ(d.run("sweep grid.toml --out ref --point 0 --quiet").status, 0);
+  const fs::path ref = d.path / "ref/runs/nb6_seed1/states.csv";
+  const fs::path out = d.path / "out", run = out / "runs/nb6_seed1";
+
+  // the run dies (SIGKILL, no clean-up) right after its unloading: --point fails, saying so
+  EXPECT_NE(sweep(cfg, out, "--point 0", "GRANMIX_TEST_KILL_AFTER=unloaded.json"), 0);
+  EXPECT_NE(slurp(d.path / "sweep.log").find("--point 0 (" + run.string() + ") failed"), std::string::npos)
+      << slurp(d.path / "sweep.log");
+  EXPECT_TRUE(fs::exists(run / "checkpoint/unloaded.json"));
+  EXPECT_FALSE(fs::exists(run / "states.csv"));
+  const auto unloaded_time = fs::last_write_time(run / "checkpoint/unloaded.json");
+  ASSERT_EQ(sweep(cfg, out, "--point 0"), 0) << slurp(d.path / "sweep.log");
+  EXPECT_EQ(fs::last_write_time(run / "checkpoint/unloaded.json"), unloaded_time) << "resumed, not recomputed";
+  expect_same_results(run / "states.csv", ref);
+
+  // the --point process itself is killed (scancel, a lost node) while its run works: the run
+  // goes with it (PR_SET_PDEATHSIG), and the same command resumes it. The run is stopped
+  // (SIGSTOP) right after its preparation so that the kill lands in the middle of it.
+  fs::remove_all(out);
+  const pid_t point = start_granmix({cfg.string(), "--out=" + out.string(), "--point", "0"}, d.path / "point.log");
+  ASSERT_TRUE(wait_for([&] { return fs::exists(run / "checkpoint/prepared.h5"); })) << slurp(d.path / "point.log");
+  const pid_t child = lock_holder(run);
+  struct Reaper {  // a failed assertion below leaves no process behind, stopped or running
+    pid_t point, child;
+    bool point_waited = false;
+    ~Reaper() {
+      ::kill(child, SIGKILL);
+      if (!point_waited) {
+        ::kill(point, SIGKILL);
+        ::waitpid(point, nullptr, 0);
+      }
+    }
+  } reaper{point, child};
+  ASSERT_NE(child, point) << "the run is a child process holding its directory's lock";
+  ASSERT_EQ(::kill(child, SIGSTOP), 0);
+  ASSERT_FALSE(fs::exists(run / "states.csv")) << "stopped in the middle of the run";
+
+  // a second --point 0 while the first holds the point: refused, the run left as it is
+  const auto before = fs::last_write_time(run / "checkpoint/prepared.h5");
+  auto second = d.run("sweep grid.toml --out out --point 0 --quiet");
+  EXPECT_NE(second.status, 0);
+  EXPECT_NE(slurp(run / "log.txt").find("is in use by pid " + std::to_string(child)), std::string::npos)
+      << slurp(run / "log.txt");
+  EXPECT_NE(second.err.find("--point 0"), std::string::npos) << second.err;
+  EXPECT_EQ(fs::last_write_time(run / "checkpoint/prepared.h5"), before);
+
+  ASSERT_EQ(::kill(point, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(point, &status, 0), point);
+  reaper.point_waited = true;
+  ::kill(child, SIGCONT);  // it takes the pending SIGTERM of its parent's death
+  ASSERT_TRUE(wait_for([&] { return !locked(run); })) << "the run ended with its --point";
+  EXPECT_FALSE(fs::exists(run / "states.csv"));
+  EXPECT_TRUE(fs::exists(run / "checkpoint/prepared.h5")) << "finished work is kept";
+
+  ASSERT_EQ(sweep(cfg, out, "--point 0"), 0) << slurp(d.path / "sweep.log");
+  EXPECT_EQ(fs::last_write_time(run / "checkpoint/prepared.h5"), before) << "the preparation is not recomputed";
+  expect_same_results(run / "states.csv", ref);
+}
+
+TEST(Sweep, ShowsEachRunningJobsStageNuAndEta) {
+  granmix::testing::CliDir d;
+  d.write("grid.toml", kPoints);
+  auto r = d.run("sweep grid.toml --out out");
+  ASSERT_EQ(r.status, 0) << r.err;
+  // not a terminal: a line per event, each naming the run directory
+  for (const char* want : {"sweep: [0] runs/nb6_seed1 (n_b=6 seed=1) started", "sweep: [1] runs/nb6_seed2 (n_b=6 seed=2) started",
+                           "sweep: [0] runs/nb6_seed1 (n_b=6 seed=1) finished", "sweep: [1] runs/nb6_seed2 (n_b=6 seed=2) finished"})
+    EXPECT_NE(r.err.find(want), std::string::npos) << want << "\n" << r.err;
+  for (const char* stage : {"prepare", "unload"}) {  // the longest stages: a short one may end between two reads
+    const std::string line = "runs/nb6_seed1 " + std::string(stage);
+    const auto at = r.err.find(line);
+    ASSERT_NE(at, std::string::npos) << line << "\n" << r.err;
+    const std::string rest = r.err.substr(at, r.err.find('\n', at) - at);
+    EXPECT_NE(rest.find(" nu=0."), std::string::npos) << rest;
+    EXPECT_NE(rest.find("stage ETA "), std::string::npos) << rest;
+  }
+  // the file each run writes its progress to: the last stage it reported
+  const auto j = nlohmann::json::parse(slurp(d.path / "out/runs/nb6_seed1/progress.json"));
+  EXPECT_EQ(j["stage"].get<std::string>().rfind("relax", 0), 0u) << j.dump();
+  EXPECT_GT(j["nu"].get<double>(), 0.7);
+  // --quiet: only the lines of finished runs
+  fs::remove_all(d.path / "out/runs/nb6_seed2");
+  r = d.run("sweep grid.toml --out out --quiet");
+  ASSERT_EQ(r.status, 0);
+  EXPECT_EQ(r.err.find("started"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("runs/nb6_seed2 (n_b=6 seed=2) finished"), std::string::npos) << r.err;
+}
+
+TEST(Sweep, AConfigurationWithoutASweepSectionIsRefused) {
+  granmix::testing::CliDir d;
+  d.write("run.toml", "[mixture]\nn_a = 120\nn_b = 6\n");
+  for (const char* args : {"sweep run.toml --out out", "sweep run.toml --out out --list", "sweep run.toml --out out --point 0",
+                           "sweep run.toml --out out --combine-only"}) {
+    auto r = d.run(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.err.find("run.toml: [sweep]: missing: granmix sweep needs a [sweep] table with the grid"),
+              std::string::npos)
+        << args << ": " << r.err;
+    EXPECT_FALSE(fs::exists(d.path / "out")) << args;
+  }
+  d.write("seeds.toml", "[mixture]\nn_a = 120\n[sweep]\nseeds = [1, 2]\n");
+  auto r = d.run("sweep seeds.toml --out out --list");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("sweep.n_b: missing"), std::string::npos) << r.err;
 }
