@@ -77,3 +77,16 @@ if(GRANMIX_JUPYTER_NBCONVERT)
                    ${GRANMIX_JUPYTER_NBCONVERT} $<TARGET_FILE:granmix>)
   set_tests_properties(notebooks PROPERTIES TIMEOUT 300)
 endif()
+
+# A sweep through a real Slurm job array on a one-node cluster that the script starts and stops
+# (munged, slurmctld, slurmd on localhost; docs/cluster.md); left out where Slurm or munge is not
+# installed (scripts/setup installs them). Exit 77 (needs root) counts as skipped, with the
+# reason in the output. RUN_SERIAL: it uses both cores and two ports of its own.
+find_program(GRANMIX_SLURMCTLD slurmctld PATHS /usr/sbin /sbin)
+find_program(GRANMIX_SLURMD slurmd PATHS /usr/sbin /sbin)
+find_program(GRANMIX_MUNGED munged PATHS /usr/sbin /sbin)
+find_program(GRANMIX_SBATCH sbatch)
+if(GRANMIX_SLURMCTLD AND GRANMIX_SLURMD AND GRANMIX_MUNGED AND GRANMIX_SBATCH)
+  add_test(NAME slurm_array COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_array_test.sh $<TARGET_FILE:granmix>)
+  set_tests_properties(slurm_array PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+endif()
