@@ -16,7 +16,8 @@
 #    column but the wall times (the runs are deterministic).
 # Needs root (slurmd starts the job steps as their user) and the programs munged, slurmctld,
 # slurmd, sbatch, squeue, scontrol, scancel, sinfo (scripts/setup installs them). Exit status:
-# 0 passed, 1 failed, 77 not runnable here (the reason is printed).
+# 0 passed, 1 failed, 77 not runnable here (the reason is printed). It stops itself (and cleans
+# up) after SLURM_ARRAY_TEST_LIMIT seconds (default 240).
 set -euo pipefail
 
 if [ $# -ne 1 ]; then
@@ -49,7 +50,7 @@ fail() {
 }
 
 # the pid in FILE, when that process is alive
-alive_pid() { [ -f "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null && cat "$1"; }
+alive_pid() { local p; p=$(cat "$1" 2>/dev/null) && [ -n "$p" ] && kill -0 "$p" 2>/dev/null && echo "$p"; }
 # waits up to $2 seconds for the process of pid file $1 to end; kills it when it does not
 stop_pid() {
   local pid
@@ -61,7 +62,8 @@ stop_pid() {
 
 cleanup() {
   local rc=$?
-  set +e
+  set +eu
+  kill "$watchdog" 2>/dev/null
   if [ $started_slurm = 1 ]; then
     # the jobs first (their steps are processes of their own), then the daemons
     jobs=$(squeue -h -o %i 2>/dev/null)
@@ -79,7 +81,11 @@ cleanup() {
   exit $rc
 }
 trap cleanup EXIT
-trap 'exit 1' INT TERM
+trap 'echo "slurm_array_test: interrupted (or over the time limit)"; exit 1' INT TERM
+# the script's own time limit, inside ctest's (a test killed from outside could not clean up)
+( trap 'kill $sleeper 2>/dev/null; exit 0' TERM; sleep "${SLURM_ARRAY_TEST_LIMIT:-240}" & sleeper=$!; wait $sleeper;
+  kill -TERM $$ ) &
+watchdog=$!
 
 free_ports() {
   python3 -c '
@@ -158,7 +164,7 @@ n_b = [6, 12]
 seeds = [1, 2]
 jobs = 2
 EOF
-"$EXE" sweep "$T/grid.toml" --out "$T/local" --quiet >"$T/local.log" 2>&1 || { cat "$T/local.log"; fail "local sweep"; }
+timeout 150 "$EXE" sweep "$T/grid.toml" --out "$T/local" --quiet >"$T/local.log" 2>&1 || { cat "$T/local.log"; fail "local sweep"; }
 log "local sweep done: $(($(wc -l <"$T/local/states.csv") - 1)) rows"
 "$EXE" sweep "$T/grid.toml" --out "$T/cluster" --list >"$T/list.txt"
 cat "$T/list.txt"
