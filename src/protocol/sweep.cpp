@@ -164,8 +164,12 @@ class Children {
     const std::string cpath = fs::absolute(fs::path(p.dir) / "input.toml").string();
     write_file_atomically(cpath, to_toml(point_config(cfg_, p)));
     const std::string progress = fs::absolute(fs::path(p.dir) / "progress.json").string();
+    // a finished or killed run's last report is not this run's (nor a temporary a killed
+    // run left while it replaced the file)
     std::error_code ec;
-    fs::remove(progress, ec);  // a finished or killed run's last report is not this run's
+    fs::remove(progress, ec);
+    for (fs::directory_iterator it(p.dir, ec), end; !ec && it != end; it.increment(ec))
+      if (it->path().filename().string().rfind("progress.json.tmp.", 0) == 0) fs::remove(it->path(), ec);
     // absolute paths and --out=: a directory named like an option stays a path
     std::vector<std::string> args{exe_, "run", "--out=" + fs::absolute(p.dir).string(), "--quiet"};
     args.insert(args.end(), opt_.run_args.begin(), opt_.run_args.end());
