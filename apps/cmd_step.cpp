@@ -9,6 +9,7 @@
 #include "degenerate.hpp"
 #include "granmix/snapshot_hdf5.hpp"
 #include "granmix/integrator.hpp"
+#include "granmix/number_text.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/system.hpp"
@@ -88,12 +89,12 @@ Register reg("step", "Run N time steps at constant volume from a snapshot (timin
       if (!finite) throw std::runtime_error("unstable dynamics: non-finite positions or energy after the last step");
       if (const double lim = with_law(sys.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
           st.max_overlap_ratio > lim)
-        throw std::runtime_error("unstable dynamics: an overlap of " + std::to_string(st.max_overlap_ratio) +
-                                 " of the smaller radius after the last step (the law's bound: " + std::to_string(lim) + ")");
+        throw std::runtime_error("unstable dynamics: an overlap of " + gtext(st.max_overlap_ratio) +
+                                 " of the smaller radius after the last step (the law's bound: " + gtext(lim) + ")");
       runaway.check(sys);
     } catch (const std::exception& e) {
       // nothing is written: a state from a diverged integration is not a continuation
-      throw std::runtime_error(o->snap + ": " + e.what() + " (dt = " + std::to_string(o->dt_fraction) +
+      throw std::runtime_error(o->snap + ": " + e.what() + " (dt = " + gtext(o->dt_fraction) +
                                " t_c; no --out written)");
     }
     if (!o->out.empty()) {

@@ -16,6 +16,7 @@
 #include "granmix/detector.hpp"
 #include "granmix/particles.hpp"
 #include "granmix/rattlers.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -285,7 +286,7 @@ BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const Lin
     res.solve_residual = (H * w - rhs).norm() / rhs.norm();
     if (res.ok && !(res.solve_residual < 1e-6)) {
       res.ok = false;
-      res.message = "non-affine solve inaccurate (relative residual " + std::to_string(res.solve_residual) + ")";
+      res.message = "non-affine solve inaccurate (relative residual " + gtext(res.solve_residual) + ")";
     }
   }
   // Partial moduli from the change of the pressure each contact type carries.

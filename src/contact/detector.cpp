@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "granmix/detector.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -12,8 +13,8 @@ void check_minimum_image(const Box& box, double max_radius, double skin) {
   if (!(cut < 0.5 * box.min_length()))
     throw std::invalid_argument(
         "detector: box too small for the minimum-image convention: 2 r_max + skin = " +
-        std::to_string(cut) + " m must be below half the shortest box edge (" +
-        std::to_string(0.5 * box.min_length()) + " m)");
+        gtext(cut) + " m must be below half the shortest box edge (" +
+        gtext(0.5 * box.min_length()) + " m)");
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "granmix/laws/hertz.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -40,7 +41,7 @@ HertzCollision hertz_collision(double alpha) {
 }
 
 double hertz_alpha(double e) {
-  if (!(e > 0 && e <= 1)) throw std::invalid_argument("material.hertz_restitution = " + std::to_string(e) + ": must be in (0, 1]");
+  if (!(e > 0 && e <= 1)) throw std::invalid_argument("material.hertz_restitution = " + gtext(e) + ": must be in (0, 1]");
   if (e == 1) return 0.0;
   static std::mutex mu;
   static std::map<double, double> memo;
@@ -53,7 +54,7 @@ double hertz_alpha(double e) {
   while (hertz_collision(hi).e > e) {
     lo = hi;
     hi *= 2;
-    if (hi > 100) throw std::invalid_argument("material.hertz_restitution = " + std::to_string(e) + ": too small for the Hertz-Tsuji dashpot");
+    if (hi > 100) throw std::invalid_argument("material.hertz_restitution = " + gtext(e) + ": too small for the Hertz-Tsuji dashpot");
   }
   for (int it = 0; it < 60 && hi - lo > 1e-10 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "granmix/contact_law.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -32,9 +33,9 @@ void Material::validate() const {
     check("hertz_stiffness", hertz_stiffness, true, "Pa");
     check("hertz_max_overlap", hertz_max_overlap, true, "");
     if (!(hertz_restitution > 0 && hertz_restitution <= 1))
-      throw std::invalid_argument("material: hertz_restitution = " + std::to_string(hertz_restitution) + ": must be in (0, 1]");
+      throw std::invalid_argument("material: hertz_restitution = " + gtext(hertz_restitution) + ": must be in (0, 1]");
     if (!(hertz_max_overlap < 1))
-      throw std::invalid_argument("material: hertz_max_overlap = " + std::to_string(hertz_max_overlap) + ": must be < 1");
+      throw std::invalid_argument("material: hertz_max_overlap = " + gtext(hertz_max_overlap) + ": must be < 1");
   }
 }
 

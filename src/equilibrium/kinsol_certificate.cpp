@@ -19,6 +19,7 @@
 
 #include "granmix/detector.hpp"
 #include "granmix/kinsol_certificate.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -404,8 +405,8 @@ NewtonResult solve_force_balance(const ContactNetwork& net, const NewtonOptions&
   const bool ok_flag = res.flag == KIN_SUCCESS || res.flag == KIN_INITIAL_GUESS_OK || res.flag == KIN_STEP_LT_STPTOL;
   res.converged = ok_flag && std::isfinite(res.residual_after) && res.residual_after <= res.ftol_used;
   if (ok_flag && !res.converged && res.message.empty())
-    res.message = "KINSOL stopped (" + res.flag_name + ") with residual " + std::to_string(res.residual_after) +
-                  " above ftol " + std::to_string(res.ftol_used);
+    res.message = "KINSOL stopped (" + res.flag_name + ") with residual " + gtext(res.residual_after) +
+                  " above ftol " + gtext(res.ftol_used);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // auto: when PCG fails (e.g. an indefinite H far from equilibrium), retry with KLU
   if (!res.converged && opt.linear_solver == "auto" && solver == "pcg" &&
@@ -536,11 +537,11 @@ Certificate certify_impl(const Snapshot& s, double kinetic_energy, const Certifi
   if (!nr.converged)
     add("KINSOL did not converge (" + nr.flag_name + (nr.message.empty() ? "" : ": " + nr.message) + ")");
   if (!(nr.residual_before < opt.residual_tol))
-    add("force residual " + std::to_string(nr.residual_before) + " >= tolerance " + std::to_string(opt.residual_tol));
+    add("force residual " + gtext(nr.residual_before) + " >= tolerance " + gtext(opt.residual_tol));
   if (!(nr.correction < opt.correction_tol))
-    add("Newton correction " + std::to_string(nr.correction) + " <delta> >= tolerance " + std::to_string(opt.correction_tol));
+    add("Newton correction " + gtext(nr.correction) + " <delta> >= tolerance " + gtext(opt.correction_tol));
   if (opt.kinetic_tol >= 0 && !(c.kinetic_ratio <= opt.kinetic_tol))
-    add("kinetic/potential energy " + std::to_string(c.kinetic_ratio) + " > tolerance " + std::to_string(opt.kinetic_tol));
+    add("kinetic/potential energy " + gtext(c.kinetic_ratio) + " > tolerance " + gtext(opt.kinetic_tol));
   c.reason = why;
   c.passes = why.empty();
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -24,6 +24,7 @@
 #include "granmix/snapshot_hdf5.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 namespace {
@@ -613,7 +614,7 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
   if (fmt != "granmix-snapshot") fail(path, "attribute /format is \"" + fmt + "\", expected \"granmix-snapshot\"");
   if (!has_attr(f, "version")) fail_h5(path, "missing attribute /version");
   const auto ver = read_double_attr(src, f, "version", "/version", 1);
-  if (ver[0] != 1.0) fail(path, "attribute /version is " + std::to_string(ver[0]) + ", this reader knows version 1");
+  if (ver[0] != 1.0) fail(path, "attribute /version is " + gtext(ver[0]) + ", this reader knows version 1");
 
   Snapshot s;
   if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /box");

@@ -11,6 +11,7 @@
 #include <random>
 #include <stdexcept>
 #include <unordered_map>
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -127,7 +128,7 @@ Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_
       }
     }
     if (!placed)
-      throw std::runtime_error("random insertion failed at nu_init = " + std::to_string(nu_init) +
+      throw std::runtime_error("random insertion failed at nu_init = " + gtext(nu_init) +
                                ": lower protocol.nu_init");
   }
   // velocities: Gaussian, zero mean momentum, rms speed `speed`

@@ -7,6 +7,7 @@
 #include "granmix/overlaps.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/rattlers.hpp"
+#include "granmix/number_text.hpp"
 
 namespace granmix {
 
@@ -73,11 +74,11 @@ void Driver::check_and_sample(const std::string& stage, double fraction) {
   if (!std::isfinite(ke) || !std::isfinite(st.potential)) {
     cause = "non-finite energy";
   } else if (st.max_overlap_ratio > lim) {
-    cause = "an overlap of " + std::to_string(st.max_overlap_ratio) + " of the smaller radius";
+    cause = "an overlap of " + gtext(st.max_overlap_ratio) + " of the smaller radius";
     // the Hertz law's time step is that of a contact at its overlap bound: beyond it, raise the
     // bound (dt follows); the linear law's bound is a sign of a too large dt
     if (sys_.material.law == HertzTsuji::name)
-      cure = " beyond material.hertz_max_overlap = " + std::to_string(lim) +
+      cure = " beyond material.hertz_max_overlap = " + gtext(lim) +
              ", for which dt was chosen: raise material.hertz_max_overlap (dt follows) or lower the density";
   }
   if (!cause.empty()) {
