@@ -54,7 +54,7 @@ Register reg("config", "The configuration keys (--list), or a configuration file
                app.add_flag("--sweep", o->sweep, "check CONFIG as `granmix sweep` does (its [sweep] grid too)");
                return [o] {
                  if (o->list == !o->file.empty())
-                   throw std::invalid_argument("config: give either --list or a configuration file");
+                   throw UsageError("config: give either --list or a configuration file");
                  if (o->list) return print_keys(o->markdown);
                  std::cout << to_toml(load_config(o->file, o->sweep ? Check::sweep : Check::run));
                };

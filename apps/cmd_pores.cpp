@@ -27,11 +27,11 @@ Register reg("pores", "Pore bodies and throats of a snapshot (regular triangulat
   auto no_merge = std::make_shared<bool>(false);
   auto bins = std::make_shared<int>(20);
   app.add_option("snapshot", *snap, "HDF5 snapshot")->required();
-  app.add_option("--species", *species, "A (coarse skeleton only) | all (default)")
+  app.add_option("--species", *species, "A (coarse skeleton only) | all")
       ->check(CLI::IsMember({"A", "all"}));
   app.add_option("--out", *out, "CSV file kind,radius,x,y,z (kind = body | throat; m)");
   app.add_flag("--no-merge", *no_merge, "every tetrahedron is a pore body, every facet a throat");
-  app.add_option("--bins", *bins, "bins of the body-radius histograms (default 20)")
+  app.add_option("--bins", *bins, "bins of the body-radius histograms")
       ->check(CLI::Range(1, 100000));
   return [=] {
     const Snapshot s = read_snapshot(*snap);

@@ -2,6 +2,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,12 @@ struct CommandSpec {
 };
 
 std::vector<CommandSpec>& registry();
+
+/// A bad command line found by a command itself (not by the option parser): exits 2 like the
+/// parser's usage errors, with the same "granmix: error: " prefix.
+struct UsageError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
 
 /// Adds the option `name` that chooses the contact detector into `target`: any name of
 /// detector_names() (all of them, listed in the help), so that no command misses one.
