@@ -34,11 +34,11 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
   auto no_loads = std::make_shared<bool>(false);
   auto lr_solver = std::make_shared<std::string>("auto");
   app.add_option("snapshot", *snap, "HDF5 snapshot")->required();
-  app.add_option("--residual-tol", opt->residual_tol, "pass needs max|F_i|/<|f_c|> below this (default 1e-6)");
-  app.add_option("--correction-tol", opt->correction_tol, "pass needs the Newton correction max|u|/<delta> below this (default 1e-3)");
-  app.add_option("--kinetic-tol", opt->kinetic_tol, "pass needs E_kin/E_pot below this; < 0 disables (default 1e-6)");
-  app.add_option("--ftol", opt->newton.ftol, "Newton solve tolerance on max|F_i|/<|f_c|> (default 1e-11)");
-  app.add_option("--max-step", opt->newton.max_step, "largest Newton step, rms per coordinate in <delta> (default 1)");
+  app.add_option("--residual-tol", opt->residual_tol, "pass needs max|F_i|/<|f_c|> below this");
+  app.add_option("--correction-tol", opt->correction_tol, "pass needs the Newton correction max|u|/<delta> below this");
+  app.add_option("--kinetic-tol", opt->kinetic_tol, "pass needs E_kin/E_pot below this; < 0 disables it");
+  app.add_option("--ftol", opt->newton.ftol, "Newton solve tolerance on max|F_i|/<|f_c|>");
+  app.add_option("--max-step", opt->newton.max_step, "largest Newton step, rms per coordinate in <delta>");
   app.add_option("--linear-solver", opt->newton.linear_solver, "Newton linear solver: auto | klu | pcg")
       ->check(CLI::IsMember({"auto", "klu", "pcg"}));
   add_detector_option(app, "--detector", opt->detector);
@@ -112,6 +112,7 @@ Register reg("certify", "Equilibrium certificate (KINSOL) and linear-response bu
         K.message = "K is not a finite number";
       }
       out.update({{"K", num(K.K)},
+                  {"K_method", "linear"},  // states.csv's K_method: the K of certify is always linear response
                   {"K_AA", num(K.K_part[0])},
                   {"K_AB", num(K.K_part[1])},
                   {"K_BB", num(K.K_part[2])},

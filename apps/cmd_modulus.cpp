@@ -1,7 +1,7 @@
 // granmix modulus SNAPSHOT.h5 [--config CONFIG.toml] [--method linear|perturbation|both]
 // Bulk modulus of a relaxed snapshot by the run's own code (bulk_modulus_columns): the
-// linear-response K, the paper's perturbation K, or both with each method's wall time. JSON on
-// the last line.
+// linear-response K, the paper's perturbation K, or both with each method's wall time (K then by
+// protocol.bulk_modulus, as in states.csv). JSON on the last line.
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -25,11 +25,14 @@ Register reg("modulus", "Bulk modulus of a relaxed snapshot: linear response, th
   app.add_option("snapshot", o->snap, "HDF5 snapshot of a relaxed state (e.g. a run's state_nu*.h5)")->required();
   app.add_option("--config", o->cfg, "TOML configuration whose [protocol] gives dnu, the relaxation and the detector "
                                      "(default: the defaults of docs/user-guide.md)");
-  app.add_option("--method", o->method, "linear | perturbation | both (default both)")
+  app.add_option("--method", o->method,
+                 "linear | perturbation | both; with both, K (and K_AA, ...) is by protocol.bulk_modulus of --config "
+                 "(default perturbation), as the K of states.csv, and K_method names it")
       ->check(CLI::IsMember({"linear", "perturbation", "both"}));
   return [o] {
     RunConfig cfg = o->cfg.empty() ? parse_config("") : load_config(o->cfg);
-    cfg.protocol.bulk_modulus = o->method == "both" ? "linear" : o->method;
+    // K means what it means in states.csv: the run's method, the other one beside it
+    if (o->method != "both") cfg.protocol.bulk_modulus = o->method;
     cfg.protocol.bulk_modulus_crosscheck = o->method == "both";
     const Snapshot s = read_snapshot(o->snap);
     require_distinct_centres(s, o->snap, "the bulk modulus");

@@ -32,15 +32,16 @@ std::string self_exe() {
   return p.string();
 }
 
-/// One line per state; K and K_beta1 by the method in the last column (protocol.bulk_modulus),
-/// Kl_beta1 the linear-response K_beta1 (when computed).
+/// One line per state, headed by the states.csv names of its columns (r_B/r_A is size_ratio);
+/// K and K_beta1 by the method in the last column (protocol.bulk_modulus), K_beta1_linear the
+/// linear-response K_beta1 (when computed).
 void print_table(const std::vector<nlohmann::json>& rows) {
-  std::printf("%8s %6s %6s %6s %7s %7s %8s %9s %9s %9s %7s %s\n", "N_B", "seed", "r_B/r_A", "nu", "C*", "nu*", "p",
-              "K", "K_beta1", "Kl_beta1", "nu_c", "K_method");
+  std::printf("%9s %6s %7s %6s %7s %7s %8s %9s %9s %14s %7s %s\n", "N_B_total", "seed", "r_B/r_A", "nu", "C_star",
+              "nu_star", "p", "K", "K_beta1", "K_beta1_linear", "nu_c", "K_method");
   for (const auto& r : rows) {
     auto g = [&](const char* k) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : NAN; };
     const std::string method = r.contains("K_method") && r["K_method"].is_string() ? r["K_method"].get<std::string>() : "-";
-    std::printf("%8.0f %6.0f %6.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %9.5f %7.4f %s\n", g("N_B_total"), g("seed"),
+    std::printf("%9.0f %6.0f %7.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %14.5f %7.4f %s\n", g("N_B_total"), g("seed"),
                 g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1"), g("K_beta1_linear"),
                 g("nu_c"), method.c_str());
   }
@@ -64,7 +65,7 @@ void check_out_path(const std::string& out) {
   try {
     (void)nlohmann::json(out).dump();
   } catch (const nlohmann::json::exception&) {
-    throw std::invalid_argument("--out: the path is not valid UTF-8 (granmix records paths as UTF-8 JSON): use a "
+    throw UsageError("--out: the path is not valid UTF-8 (granmix records paths as UTF-8 JSON): use a "
                                 "UTF-8 name");
   }
 }

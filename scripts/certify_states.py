@@ -39,7 +39,7 @@ def main():
         old = last_json(base + ["--no-rattler-loads"])
         new = last_json(base)
         r = {
-            "N_B": m.group(1) if m else "", "seed": m.group(2) if m else "", "nu": m.group(3) if m else "",
+            "N_B_total": m.group(1) if m else "", "seed": m.group(2) if m else "", "nu": m.group(3) if m else "",
             "particles": new["particles"], "non_rattlers": new["non_rattlers"],
             "rattler_force": new["rattler_force"], "rattler_load": new["rattler_load"],
             "rattler_load_mean": new["rattler_load_mean"],
@@ -59,7 +59,7 @@ def main():
                   "final_residual": c["residual_before"], "final_correction": c["correction"],
                   "final_reason": c["reason"]})
         rows.append(r)
-        print(f"N_B={r['N_B']} nu={r['nu']}: no loads {r['noloads_passes']} ({old['residual_before']:.2e}, "
+        print(f"N_B_total={r['N_B_total']} nu={r['nu']}: no loads {r['noloads_passes']} ({old['residual_before']:.2e}, "
               f"{old['correction']:.2e}), loads {r['loads_passes']} ({new['residual_before']:.2e}, "
               f"{new['correction']:.2e}), after {attempts} attempt(s) {r['final_passes']} "
               f"({c['residual_before']:.2e}, {c['correction']:.2e})", flush=True)

@@ -30,7 +30,7 @@ def main():
         with tempfile.TemporaryDirectory() as tmp:  # the polished state goes to a scratch file
             cert = last_json([a.bin, "certify", snap, "--polish", os.path.join(tmp, "polished.h5")])
         r = {
-            "N_B": m.group(1) if m else "", "seed": m.group(2) if m else "", "nu": m.group(3) if m else "",
+            "N_B_total": m.group(1) if m else "", "seed": m.group(2) if m else "", "nu": m.group(3) if m else "",
             "particles": mod["particles"],
             "K_linear": mod.get("K_linear"), "K_perturbation": mod.get("K_perturbation"),
             "rel_diff": mod.get("K_rel_difference"),

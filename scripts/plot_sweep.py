@@ -44,7 +44,7 @@ def panel(ax, groups, key, ylabel, transform=None):
         x = [r["beta"] for r in g]
         y = [transform(r) if transform else r.get(key, math.nan) for r in g]
         ax.plot(x, y, "o-", color=cmap(i / max(1, len(groups) - 1)), label=f"nu={nu:.2f}", ms=4)
-    ax.set_xlabel("beta = N_B/(N_A+N_B)")
+    ax.set_xlabel("beta = N_B_total/(N_A_total+N_B_total)")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
 

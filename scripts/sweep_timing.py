@@ -44,9 +44,9 @@ def main():
         sys.exit("no run.json under %s/runs" % a.sweep)
     rows.sort(key=lambda r: (r["n_b"], r["seed"]))
     fmt = lambda v: "-" if v is None else "%.0f" % v
-    print("%7s %5s %8s %9s %9s %12s %8s %8s %8s" % ("N_B", "seed", "r_B/r_A", "N", "prepare", "load+unload", "states", "total", "CPU"))
+    print("%9s %5s %8s %9s %9s %12s %8s %8s %8s" % ("N_B_total", "seed", "r_B/r_A", "N", "prepare", "load+unload", "states", "total", "CPU"))
     for r in rows:
-        print("%7d %5d %8.4f %9d %9s %12s %8s %8s %8s%s" % (r["n_b"], r["seed"], r["r_ratio"], r["particles"], fmt(r["prepare_s"]),
+        print("%9d %5d %8.4f %9d %9s %12s %8s %8s %8s%s" % (r["n_b"], r["seed"], r["r_ratio"], r["particles"], fmt(r["prepare_s"]),
               fmt(r["load_unload_s"]), fmt(r["states_s"]), fmt(r["wall_s"]), fmt(r["cpu_s"]),
               "" if r["complete_record"] else "  (resumed: lower bound)"))
     tot = sum(r["wall_s"] or 0 for r in rows)

@@ -120,7 +120,7 @@ def main():
     print("## Jamming point nu_c(beta) (Fig. nuc, Eq. nuceqn)\n")
     bmin = 0.05 / 1.05
     pts = []
-    print("| N_B | beta | r_B/r_A | nu_c (granmix) | paper fit (nu_c^1 = 0.682) |\n|---|---|---|---|---|")
+    print("| N_B_total | beta | r_B/r_A | nu_c (granmix) | paper fit (nu_c^1 = 0.682) |\n|---|---|---|---|---|")
     for n in nbs:
         g = [r for nu in nus for r in grid[(n, nu)]]
         b, nc = g[0]["beta"], mean([r["nu_c"] for r in g])
@@ -136,7 +136,7 @@ def main():
 
     # ---- predictions against measurements
     print("## Predictions against measurements (Eqs. isofabriceq1, pstarmain, Bpredict)\n")
-    print("| nu | N_B | Fv | g3 nu* C* (chi fit) | p | p pred (measured p_0) | K | K pred | K pred as printed |")
+    print("| nu | N_B_total | Fv | g3 nu* C* (chi fit) | p | p pred (measured p_0) | K | K pred | K pred as printed |")
     print("|---|---|---|---|---|---|---|---|---|")
     for nu in nus:
         for n in nbs:
