@@ -88,7 +88,7 @@ class DirLock {
 
 /// Test hook: when the environment variable GRANMIX_TEST_KILL_AFTER equals the file name of
 /// `path` (e.g. "prepared.h5", "unloaded.json", "state_nu0.8000.json"), the process sends
-/// itself SIGKILL. The runner calls it right after writing each checkpoint, so that tests can
+/// itself SIGKILL (or SIGINT / SIGTERM with GRANMIX_TEST_KILL_SIGNAL=INT / TERM). The runner calls it right after writing each checkpoint, so that tests can
 /// interrupt a run at an exact point instead of after a guessed time.
 void test_hook_after_write(const std::string& path);
 

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 
 #include "granmix/analysis.hpp"
@@ -29,6 +30,7 @@
 #include "run_dir.hpp"
 #include "stages.hpp"
 #include "states_table.hpp"
+#include "granmix/number_text.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -76,7 +78,8 @@ struct Prepared {
 
 /// Preparation: randomize a gas at nu_init, compress it to nu_0, relax; or read it back from
 /// its checkpoint.
-Prepared prepare(const Stages& st, const RunPaths& paths, PVRecorder& pv, StageTimings& timings) {
+Prepared prepare(const Stages& st, const RunPaths& paths, PVRecorder& pv, StageTimings& timings,
+                 const std::function<void()>& written) {
   const auto& P = st.cfg.protocol;
   const auto& M = st.cfg.mixture;
   Prepared prep;
@@ -105,6 +108,7 @@ Prepared prepare(const Stages& st, const RunPaths& paths, PVRecorder& pv, StageT
   write_file_atomically(prep_pv_path, PVRecorder::header() + prep.pv_lines);
   write_snapshot(prep_path, prep.state);
   timings.lap("prepare_s");
+  written();
   test_hook_after_write(prep_path);
   return prep;
 }
@@ -141,7 +145,7 @@ json load_and_unload(const Stages& st, const Snapshot& prepared, const std::vect
   if (!jam.note.empty()) {
     // the states are still valid (nu_c is read off the p-V curve, nothing else depends on
     // it), so the run goes on; the rows and run.json say why nu_c is missing
-    unloaded["nu_c_note"] = jam.note + " (unloaded to nu = " + std::to_string(nu_end) + ")";
+    unloaded["nu_c_note"] = jam.note + " (unloaded to nu = " + gtext(nu_end) + ")";
     std::fprintf(stderr, "granmix: warning: %s: nu_c is NaN: %s; the states and K are not affected, the "
                  "predictions that need nu_c are NaN (column nu_c_note)\n", paths.dir.string().c_str(),
                  unloaded["nu_c_note"].get<std::string>().c_str());
@@ -230,12 +234,35 @@ void write_state(const RunPaths& paths, double nu, const Snapshot& relaxed, cons
   write_file_atomically(paths.state_row(nu), row.dump(1));
 }
 
+/// What the run directory keeps for a resume, as the interruption message says it.
+std::string kept_text(const RunPaths& paths, const std::vector<double>& nus) {
+  std::string s;
+  auto add = [&](const std::string& x) { s += (s.empty() ? "" : ", ") + x; };
+  if (fs::exists(paths.prepared())) add("the prepared state (checkpoint/prepared.h5)");
+  if (fs::exists(paths.unloaded())) add("the unloading and its captured states (checkpoint/unloaded.json)");
+  std::size_t n = 0;
+  for (double nu : nus) n += fs::exists(paths.state_row(nu));
+  if (n) add(std::to_string(n) + " of " + std::to_string(nus.size()) + " states (state_nu*.json)");
+  return s.empty() ? "nothing computed yet" : s;
+}
+
+/// The simulated seconds of the dynamics a run still has to do: the preparation (unless
+/// `prepared`) and the loading and unloading to nu_0 (the unloading on below nu_0 is not known
+/// in advance). Volumetric true strain rate: the time from nu_1 to nu_2 is |ln(nu_2/nu_1)| / rate.
+double dynamics_seconds(const ProtocolConfig& P, double tc, bool prepared) {
+  double t = 2.0 * std::log(P.nu_max / P.nu_0) / (P.strain_rate_tc / tc);
+  if (!prepared)
+    t += (P.randomize_tc + P.relax_prep_tc) * tc + std::log(P.nu_0 / P.nu_init) / (P.prep_rate_tc / tc);
+  return t;
+}
+
 std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt,
-                                      std::chrono::steady_clock::time_point wall0) {
+                                      std::chrono::steady_clock::time_point wall0, const RunLog& log, bool& claimed) {
   const auto& P = cfg.protocol;
   const auto& M = cfg.mixture;
   const RunPaths paths(outdir);
   const std::string cfg_text = claim_run_config(cfg, outdir, paths);
+  claimed = true;
   fs::create_directories(paths.checkpoint);
   std::vector<double> nus = P.nu_states;
   std::sort(nus.begin(), nus.end(), std::greater<>());
@@ -249,8 +276,8 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     all_done = all_done && done[i].has_value();
   }
   if (all_done && run_is_finished(outdir) && run_json_ok(paths.run_json())) {
-    std::fprintf(stderr, "granmix: %s holds the finished run of this configuration: nothing to do (its files are "
-                 "left as they are)\n", outdir.c_str());
+    log.line("granmix: " + outdir + " holds the finished run of this configuration: nothing to do (its files are "
+             "left as they are)", true);
     std::vector<json> rows;
     for (auto& r : done) rows.push_back(*r);
     add_predictions(rows);
@@ -258,21 +285,43 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
   }
 
   StageTimings timings(paths.timings(), wall0);
-  ProgressLine progress(opt.label.empty() ? "[n_b=" + std::to_string(M.n_b) + "]" : opt.label, opt.progress);
+  const std::string label = opt.label.empty() ? "[n_b=" + std::to_string(M.n_b) + "]" : opt.label;
+  ProgressLine progress(label, opt.progress, &log, M.r_a);
+  InterruptNote interrupt(log);
+  interrupt.kept(outdir, kept_text(paths, nus));
   PVRecorder pv;
   pv.r_a = M.r_a;
   Stages st(cfg, {&progress, &pv});
   json unloaded;
   if (fs::exists(paths.unloaded()) || !all_done) unloaded = read_unloaded(paths, nus, done);
+  {
+    // where the run starts from: a person must see what a resumed run reuses (even --quiet)
+    const bool prepared = fs::exists(paths.prepared());
+    const int states_todo = int(std::count(done.begin(), done.end(), std::nullopt));
+    progress.plan(unloaded.is_null() ? dynamics_seconds(P, st.tc_aa, prepared) : 0.0, states_todo);
+    std::string from;
+    if (!unloaded.is_null()) from = "the unloading (checkpoint/unloaded.json, nu_c and the captured states)";
+    else if (prepared) from = "the prepared state at nu_0 (checkpoint/prepared.h5): loading and unloading again";
+    const int n_done = int(nus.size()) - states_todo;
+    if (n_done > 0)
+      from += (from.empty() ? "" : "; ") + std::to_string(n_done) + " of " + std::to_string(nus.size()) +
+              " states finished";
+    if (!from.empty()) log.line("granmix: " + label + " resuming " + outdir + " from " + from, true);
+    else
+      log.line("granmix: " + label + " starting " + outdir + ": " + std::to_string(M.n_a + M.n_b) + " particles, " +
+               std::to_string(nus.size()) + " states, version " + version());
+  }
   if (unloaded.is_null() && !all_done) {
     // ---- preparation: randomize, compress to nu_0, relax ----
-    const Prepared prep = prepare(st, paths, pv, timings);
+    const Prepared prep = prepare(st, paths, pv, timings, [&] { interrupt.kept(outdir, kept_text(paths, nus)); });
     // ---- load to nu_max, unload to nu_0 (and on to nu_c), capturing the states on the way down ----
     unloaded = load_and_unload(st, prep.state, nus, paths, pv, timings);
     write_file_atomically(paths.pv(), PVRecorder::header() + prep.pv_lines + pv.rows_csv());
     write_file_atomically(paths.unloaded(), unloaded.dump(1));
+    interrupt.kept(outdir, kept_text(paths, nus));
     test_hook_after_write(paths.unloaded());
   }
+  progress.dynamics_done();
   pv.rows.clear();
   st.observers = {&progress};  // relaxations are not part of the p-V curve
 
@@ -293,6 +342,8 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     write_state(paths, nu, res.relaxed, row);
     rows.push_back(row);
     timings.lap("state_" + tag + "_s");
+    interrupt.kept(outdir, kept_text(paths, nus));
+    progress.state_done(tag);
     test_hook_after_write(paths.state_row(nu));
   }
   progress.finish();
@@ -312,6 +363,8 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
             {"cpu_s", cpu_s},
             {"wall_s", wall_s}};
   write_file_atomically(paths.run_json(), info.dump(1));
+  log.line(label + " finished: " + std::to_string(rows.size()) + " states in states.csv, run.json (wall " +
+           format_duration(wall_s) + ", CPU " + format_duration(cpu_s) + " over every session)");
   return rows;
 }
 
@@ -327,10 +380,13 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
   const fs::path dir(outdir);
   const bool existed = fs::exists(dir);
   fs::create_directories(dir);
+  std::unique_ptr<RunLog> log;
+  bool claimed = false;  // the directory is this configuration's (or it was refused)
   // a start that fails before any work leaves nothing behind: no config.toml that would block
-  // the next start, and no directory if this call made it
+  // the next start, no log.txt this call made, and no directory if this call made it
   auto undo_failed_start = [&] {
     std::error_code ec;
+    if (log && log->created() && (!claimed || !run_has_results(outdir))) fs::remove(dir / "log.txt", ec);
     if (run_has_results(outdir)) return;
     fs::remove(dir / "config.toml", ec);
     fs::remove(dir / "checkpoint", ec);  // only when empty
@@ -347,7 +403,12 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
     throw;
   }
   try {
-    return run_protocol_locked(cfg, outdir, opt, wall0);
+    log = std::make_unique<RunLog>(RunPaths(outdir).log(), opt.progress);
+    return run_protocol_locked(cfg, outdir, opt, wall0, *log, claimed);
+  } catch (const std::exception& e) {
+    if (log) log->note(std::string("granmix: error: ") + e.what());  // stderr gets it from the caller
+    undo_failed_start();
+    throw;
   } catch (...) {
     undo_failed_start();
     throw;

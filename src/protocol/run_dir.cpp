@@ -185,7 +185,11 @@ bool run_json_ok(const std::string& path) {
 
 void test_hook_after_write(const std::string& path) {
   const char* want = std::getenv("GRANMIX_TEST_KILL_AFTER");
-  if (want && *want && fs::path(path).filename().string() == want) ::raise(SIGKILL);
+  if (!want || !*want || fs::path(path).filename().string() != want) return;
+  // GRANMIX_TEST_KILL_SIGNAL=INT or TERM: that signal instead (an interruption the run reports)
+  const char* sig = std::getenv("GRANMIX_TEST_KILL_SIGNAL");
+  const std::string s = sig ? sig : "";
+  ::raise(s == "INT" ? SIGINT : s == "TERM" ? SIGTERM : SIGKILL);
 }
 
 }  // namespace granmix

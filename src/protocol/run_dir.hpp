@@ -11,6 +11,7 @@
 //   beta1_nu*.h5           the relaxed A-only state of each (remove_fines_state)
 //   pv.csv                 written with unloaded.json
 //   states.csv, run.json   written when the run completes (run.json last)
+//   log.txt                timestamped lines of every session (progress.hpp), appended
 #pragma once
 #include <filesystem>
 #include <functional>
@@ -42,6 +43,7 @@ struct RunPaths {
   std::string pv() const { return (dir / "pv.csv").string(); }
   std::string states() const { return (dir / "states.csv").string(); }
   std::string run_json() const { return (dir / "run.json").string(); }
+  std::string log() const { return (dir / "log.txt").string(); }
 };
 
 /// The whole file as text (empty when it cannot be read).
