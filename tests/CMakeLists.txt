@@ -28,6 +28,15 @@ if(GRANMIX_DOC_PYTHON3)
   add_test(NAME doc_figures COMMAND ${GRANMIX_DOC_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_doc_figures.py ${PROJECT_SOURCE_DIR})
 endif()
 
+# docs/format.md names every column of a real run's states.csv and pv.csv, and README.md and
+# docs/*.md name no path outside the repository.
+find_program(GRANMIX_FORMAT_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(GRANMIX_FORMAT_PYTHON3)
+  add_test(NAME format_doc COMMAND ${GRANMIX_FORMAT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_format_doc.py
+                                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:granmix>)
+  set_tests_properties(format_doc PROPERTIES TIMEOUT 300)
+endif()
+
 # Each module library calls only into the modules below it (docs/design.md): checked on the
 # archives' symbols, since a static link resolves a wrong-way call silently when both are linked.
 if(GRANMIX_DOC_PYTHON3)
