@@ -136,7 +136,6 @@ class ProgressLine final : public Observer {
       std::snprintf(buf, sizeof buf, "%s state %s finished (%d of %d this session)%s%s", label_.c_str(), tag.c_str(),
                     states_done_, states_todo_, states_done_ < states_todo_ ? "; run ETA " : "",
                     states_done_ < states_todo_ ? format_duration(run_eta()).c_str() : "");
-      clear_line();
       log_->line(buf);
     }
   }
@@ -150,10 +149,12 @@ class ProgressLine final : public Observer {
   void sample(const System& sys, const std::string& stage, double fraction) override {
     const auto now = std::chrono::steady_clock::now();
     const bool new_stage = stage != stage_;
+    // a stage run in pieces (the unloading, one deform_to per captured state) restarts its
+    // fraction: the stage ETA is that of the piece
+    if (new_stage || fraction < last_fraction_) stage_start_ = now, stage_step0_ = sys.step;
+    last_fraction_ = fraction;
     if (new_stage) {
       stage_ = stage;
-      stage_start_ = now;
-      stage_step0_ = sys.step;
       last_log_ = now;
     }
     // simulated time of the dynamics done (a stage continues the previous System's clock or
@@ -180,7 +181,6 @@ class ProgressLine final : public Observer {
         std::snprintf(buf, sizeof buf, "%s stage=%s nu=%.4f P=%.4g Pa p_n=%.4g %.0f%% %.3g steps/s stage ETA %s run ETA %s",
                       label_.c_str(), stage.c_str(), sys.volume_fraction(), P, p_n, 100.0 * std::max(0.0, fraction),
                       rate, format_duration(stage_eta).c_str(), run_eta_text.c_str());
-      clear_line();
       log_->line(buf);
       last_log_ = now;
     }
@@ -222,9 +222,6 @@ class ProgressLine final : public Observer {
     const std::string n = std::to_string(left) + (left == 1 ? " state" : " states");
     return dyn_todo_ > dyn_done_ ? format_duration(run_eta()) + " + " + n : "? (" + n + ")";
   }
-  void clear_line() {
-    if (tty_ && printed_) { std::fprintf(stderr, "\r\033[K"); std::fflush(stderr); }
-  }
   std::string label_;
   bool tty_;
   const RunLog* log_;
@@ -233,7 +230,7 @@ class ProgressLine final : public Observer {
   std::string stage_;
   std::chrono::steady_clock::time_point stage_start_{}, last_print_{}, last_log_{}, last_sample_{}, state_t0_{};
   std::int64_t stage_step0_ = 0;
-  double last_time_ = 0;
+  double last_time_ = 0, last_fraction_ = 0;
   double dyn_todo_ = 0, dyn_done_ = 0, dyn_wall_ = 0, state_wall_ = 0;
   int states_todo_ = 0, states_done_ = 0;
   bool in_dynamics_ = true;
