@@ -125,6 +125,12 @@ class ProgressLine final : public Observer {
     states_todo_ = states;
     state_t0_ = std::chrono::steady_clock::now();
   }
+  /// A state's relaxation and measurement begin (FIRE relaxations make no stage lines).
+  void state_started(const std::string& tag) {
+    if (!log_) return;
+    log_->line(label_ + " state " + tag + " start (" + std::to_string(states_done_ + 1) + " of " +
+               std::to_string(states_todo_) + " this session: relax and measure); run ETA " + run_eta_string());
+  }
   /// A state finished (its row written): for the run ETA, and a log line.
   void state_done(const std::string& tag) {
     const auto now = std::chrono::steady_clock::now();

@@ -334,6 +334,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
       continue;
     }
     const std::string tag = RunPaths::tag(nu);
+    progress.state_started(tag);
     const Snapshot captured = read_snapshot(paths.unload_snapshot(nu));
     StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
     json row = flatten(res.row);

@@ -189,7 +189,8 @@ TEST(RunLog, EveryRunWritesTimestampedStageLinesAlsoOnStderrOffATerminal) {
   // state, the end
   for (const std::string& s : std::vector<std::string>{"starting " + out.string() + ": 126 particles, 2 states", "[n_b=6] stage=randomize start nu=0.3000 ",
         "stage=prepare start", "stage=relax nu_0 start", "stage=load start nu=0.6400 ", "stage=unload start",
-        " Pa p_n=", "run ETA ", "+ 2 states", "state nu0.8000 finished (1 of 2 this session); run ETA ",
+        " Pa p_n=", "run ETA ", "+ 2 states", "state nu0.8000 start (1 of 2 this session: relax and measure); run ETA ",
+        "state nu0.8000 finished (1 of 2 this session); run ETA ", "state nu0.7200 start (2 of 2 ",
         "state nu0.7200 finished (2 of 2 this session)", "[n_b=6] finished: 2 states in states.csv, run.json"})
     EXPECT_NE(log.find(s), std::string::npos) << "log.txt lacks '" << s << "':\n" << log;
   EXPECT_NE(lines.front().find("starting"), std::string::npos) << "the first line: " << lines.front();
