@@ -56,7 +56,7 @@ std::shared_ptr<CommonOptions> add_common_options(CLI::App& app, const char* con
   auto o = std::make_shared<CommonOptions>();
   app.add_option("config", o->cfg, config_help)->required();
   app.add_option("--out", o->out, "output directory")->required();
-  app.add_flag("--quiet", o->quiet, "no progress line");
+  app.add_flag("--quiet", o->quiet, "no progress on stderr, only warnings and errors (DIR/log.txt is written all the same)");
   return o;
 }
 /// --out must be valid UTF-8: the summary line (JSON) names it, and a path JSON cannot hold

@@ -20,6 +20,7 @@
 #include "granmix/analysis.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/mixture.hpp"
+#include "granmix/number_text.hpp"
 #include "granmix/protocol.hpp"
 #include "granmix/pv_curve.hpp"
 #include "granmix/version.hpp"
@@ -30,7 +31,6 @@
 #include "run_dir.hpp"
 #include "stages.hpp"
 #include "states_table.hpp"
-#include "granmix/number_text.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -298,7 +298,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     // where the run starts from: a person must see what a resumed run reuses (even --quiet)
     const bool prepared = fs::exists(paths.prepared());
     const int states_todo = int(std::count(done.begin(), done.end(), std::nullopt));
-    progress.plan(unloaded.is_null() ? dynamics_seconds(P, st.tc_aa, prepared) : 0.0, states_todo);
+    progress.plan(unloaded.is_null() && !all_done ? dynamics_seconds(P, st.tc_aa, prepared) : 0.0, states_todo);
     std::string from;
     if (!unloaded.is_null()) from = "the unloading (checkpoint/unloaded.json, nu_c and the captured states)";
     else if (prepared) from = "the prepared state at nu_0 (checkpoint/prepared.h5): loading and unloading again";
@@ -382,7 +382,7 @@ std::vector<json> run_protocol(const RunConfig& cfg, const std::string& outdir, 
   const bool existed = fs::exists(dir);
   fs::create_directories(dir);
   std::unique_ptr<RunLog> log;
-  bool claimed = false;  // the directory is this configuration's (or it was refused)
+  bool claimed = false;  // claim_run_config accepted the directory (false: refused, or not reached)
   // a start that fails before any work leaves nothing behind: no config.toml that would block
   // the next start, no log.txt this call made, and no directory if this call made it
   auto undo_failed_start = [&] {
