@@ -122,14 +122,6 @@ Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep
                     (unsigned long long)p.seed, sweep_point_status(p).c_str());
       return;
     }
-    // the cores (--threads, else OMP_NUM_THREADS, else all) divided between the runs at a time
-    const int total = thread_count();
-    const int at_once = app.count("--point") ? 1 : std::max(1, cfg.sweep.jobs);
-    const int per_run = std::max(1, total / at_once);
-    ro.run_args.push_back("--threads=" + std::to_string(per_run));
-    if (!ro.combine_only)
-      std::fprintf(stderr, "sweep: %d thread%s: %d run%s at a time, %d thread%s each\n", total, total == 1 ? "" : "s",
-                   at_once, at_once == 1 ? "" : "s", per_run, per_run == 1 ? "" : "s");
     if (app.count("--point")) {
       const auto grid = sweep_grid(cfg, o->out);
       if (*point < grid.size()) {  // the memory of this one run (run_sweep_point names a wrong index)

@@ -95,6 +95,7 @@ class NeighborList {
   std::vector<Pair> npairs_;  // the near list and its build state
   std::vector<std::uint8_t> nimages_;
   std::vector<std::uint32_t> noffsets_, nrows_;
+  std::vector<std::uint8_t> near_flag_;  // the threaded build's marks, one per list pair
   std::vector<Vec3> xn0_;
   Vec3 Ln0_;
   double nmax_cut_ = 0.0, nmotion_sum_ = 0.0;

@@ -75,17 +75,48 @@ void NeighborList::build_near(const Box& box, const Particles& p) {
   noffsets_.assign(n + 1, 0);
   const Vec3* x = p.position.data();
   const double* r = p.radius.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    noffsets_[i] = std::uint32_t(npairs_.size());
-    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
-      const std::uint32_t j = pairs_[k].j;
-      const double cut = r[i] + r[j] + s_in;
-      if (norm2(x[i] - x[j] + shift[images_[k]]) < cut * cut) {
-        npairs_.push_back(pairs_[k]);
-        nimages_.push_back(images_[k]);
+  const int threads = n >= 4096 ? thread_count() : 1;
+  if (threads > 1) {
+    // threaded: mark the near pairs row by row, count them per row, then copy them in order;
+    // the same list as the serial loop below (which keeps its single pass)
+    near_flag_.resize(pairs_.size());
+    std::uint8_t* flag = near_flag_.data();
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t c = 0;
+      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+        const std::uint32_t j = pairs_[k].j;
+        const double cut = r[i] + r[j] + s_in;
+        flag[k] = norm2(x[i] - x[j] + shift[images_[k]]) < cut * cut;
+        c += flag[k];
       }
+      noffsets_[i + 1] = c;
     }
-    if (npairs_.size() > noffsets_[i]) nrows_.push_back(std::uint32_t(i));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (noffsets_[i + 1]) nrows_.push_back(std::uint32_t(i));
+      noffsets_[i + 1] += noffsets_[i];
+    }
+    npairs_.resize(noffsets_[n]);
+    nimages_.resize(noffsets_[n]);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t q = noffsets_[i];
+      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k)
+        if (flag[k]) npairs_[q] = pairs_[k], nimages_[q] = images_[k], ++q;
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      noffsets_[i] = std::uint32_t(npairs_.size());
+      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+        const std::uint32_t j = pairs_[k].j;
+        const double cut = r[i] + r[j] + s_in;
+        if (norm2(x[i] - x[j] + shift[images_[k]]) < cut * cut) {
+          npairs_.push_back(pairs_[k]);
+          nimages_.push_back(images_[k]);
+        }
+      }
+      if (npairs_.size() > noffsets_[i]) nrows_.push_back(std::uint32_t(i));
+    }
   }
   noffsets_[n] = std::uint32_t(npairs_.size());
   xn0_ = p.position;

@@ -27,6 +27,7 @@
 #include <string>
 
 #include "granmix/protocol.hpp"
+#include "granmix/threads.hpp"
 #include "granmix/system.hpp"
 
 namespace granmix {
@@ -123,6 +124,7 @@ class ProgressLine final : public Observer {
   ProgressLine(std::string label, bool terminal, const RunLog* log = nullptr, double r_a = 0)
       : label_(std::move(label)), tty_(terminal && ::isatty(STDERR_FILENO)), log_(log), r_a_(r_a) {
     if (const char* f = std::getenv("GRANMIX_PROGRESS_FILE")) file_ = f;
+    if (const char* f = std::getenv("GRANMIX_THREADS_FILE")) threads_file_ = f;
   }
   ~ProgressLine() override { finish(); }
 
@@ -161,6 +163,7 @@ class ProgressLine final : public Observer {
 
   void sample(const System& sys, const std::string& stage, double fraction) override {
     if (!file_.empty()) write_file(sys, stage, fraction);
+    if (!threads_file_.empty()) follow_threads_file();
     const auto now = std::chrono::steady_clock::now();
     const bool new_stage = stage != stage_;
     // a stage run in pieces (the unloading, one deform_to per captured state) restarts its
@@ -261,6 +264,21 @@ class ProgressLine final : public Observer {
     }
   }
 
+  /// The thread count a sweep gives this run (GRANMIX_THREADS_FILE: one integer), read at most
+  /// once a second: the sweep raises it when runs finish and cores come free. The results do
+  /// not depend on it.
+  void follow_threads_file() {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - threads_checked_ < std::chrono::seconds(1)) return;
+    threads_checked_ = now;
+    if (std::FILE* f = std::fopen(threads_file_.c_str(), "r")) {
+      int n = 0;
+      if (std::fscanf(f, "%d", &n) == 1 && n >= 1 && n <= 4096 && n != thread_count()) set_thread_count(n);
+      std::fclose(f);
+    }
+  }
+  std::string threads_file_;
+  std::chrono::steady_clock::time_point threads_checked_{};
   std::string file_;  ///< GRANMIX_PROGRESS_FILE, empty: none
   std::string fstage_;
   std::chrono::steady_clock::time_point fstage_start_{}, flast_{};

@@ -27,6 +27,7 @@
 
 #include "granmix/atomic_file.hpp"
 #include "granmix/run.hpp"
+#include "granmix/threads.hpp"
 #include "progress.hpp"
 #include "run_dir.hpp"
 
@@ -115,14 +116,21 @@ class Children {
  public:
   Children(const RunConfig& cfg, std::string outdir, std::string exe, const RunOptions& opt)
       : cfg_(cfg), outdir_(std::move(outdir)), exe_(std::move(exe)), opt_(opt),
-        tty_(opt.progress && ::isatty(STDERR_FILENO)) {}
+        tty_(opt.progress && ::isatty(STDERR_FILENO)), threads_(thread_count()) {}
 
   /// Runs the points, at most `jobs` at a time, in the given order; returns how many failed.
   std::size_t run(const std::vector<SweepPoint>& todo, int jobs) {
     std::size_t next = 0, done = 0, failed = 0;
     const auto t0 = std::chrono::steady_clock::now();
+    const int at_once = std::max(1, std::min<int>(jobs, int(todo.size())));
+    std::fprintf(stderr, "sweep: %d thread%s, %d run%s at a time with %d each; the last runs share the threads freed\n",
+                 threads_, threads_ == 1 ? "" : "s", at_once, at_once == 1 ? "" : "s", std::max(1, threads_ / at_once));
     while (next < todo.size() || !running_.empty()) {
-      while (next < todo.size() && int(running_.size()) < jobs) launch(todo[next++]);
+      while (next < todo.size() && int(running_.size()) < jobs) {
+        // the threads divided between the runs that will run beside this one
+        const int beside = std::min<int>(jobs, int(running_.size() + todo.size() - next));
+        launch(todo[next++], std::max(1, threads_ / std::max(1, beside)));
+      }
       int status = 0;
       const pid_t pid = ::waitpid(-1, &status, WNOHANG);
       if (pid < 0) break;
@@ -135,6 +143,7 @@ class Children {
       if (it == running_.end()) continue;
       const SweepPoint p = it->second.point;
       running_.erase(it);
+      if (next >= todo.size()) share_threads();
       const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
       ok ? ++done : ++failed;
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -155,11 +164,26 @@ class Children {
     SweepPoint point;
     std::string stage;  ///< the last stage reported (non-terminal: a line when it changes)
     std::string line;   ///< what the terminal block shows for it
+    int threads = 1;    ///< what its threads file says
   };
 
   std::string short_dir(const SweepPoint& p) const { return fs::path(p.dir).lexically_relative(outdir_).string(); }
 
-  void launch(const SweepPoint& p) {
+  /// Threads of the running jobs when no run is left to start: each takes its share of all,
+  /// through its threads file (GRANMIX_THREADS_FILE, which the run reads at its samples; its
+  /// results do not depend on the thread count, so it may change mid-run).
+  void share_threads() {
+    if (running_.empty()) return;
+    const int per = std::max(1, threads_ / int(running_.size()));
+    for (auto& [pid, r] : running_)
+      if (r.threads != per) {
+        write_file_atomically(threads_file(r.point), std::to_string(per) + "\n");
+        r.threads = per;
+      }
+  }
+  static std::string threads_file(const SweepPoint& p) { return fs::absolute(fs::path(p.dir) / "threads").string(); }
+
+  void launch(const SweepPoint& p, int threads) {
     fs::create_directories(p.dir);
     const std::string cpath = fs::absolute(fs::path(p.dir) / "input.toml").string();
     write_file_atomically(cpath, to_toml(point_config(cfg_, p)));
@@ -171,13 +195,16 @@ class Children {
     for (fs::directory_iterator it(p.dir, ec), end; !ec && it != end; it.increment(ec))
       if (it->path().filename().string().rfind("progress.json.tmp.", 0) == 0) fs::remove(it->path(), ec);
     // absolute paths and --out=: a directory named like an option stays a path
-    std::vector<std::string> args{exe_, "run", "--out=" + fs::absolute(p.dir).string(), "--quiet"};
+    std::vector<std::string> args{exe_, "run", "--out=" + fs::absolute(p.dir).string(), "--quiet",
+                                  "--threads=" + std::to_string(threads)};
+    write_file_atomically(threads_file(p), std::to_string(threads) + "\n");
     args.insert(args.end(), opt_.run_args.begin(), opt_.run_args.end());
     args.push_back("--");
     args.push_back(cpath);
-    std::vector<std::string> env{"GRANMIX_PROGRESS_FILE=" + progress};
+    std::vector<std::string> env{"GRANMIX_PROGRESS_FILE=" + progress, "GRANMIX_THREADS_FILE=" + threads_file(p)};
     for (char** e = environ; *e; ++e)
-      if (std::string(*e).rfind("GRANMIX_PROGRESS_FILE=", 0) != 0) env.emplace_back(*e);
+      if (std::string(*e).rfind("GRANMIX_PROGRESS_FILE=", 0) != 0 && std::string(*e).rfind("GRANMIX_THREADS_FILE=", 0) != 0)
+        env.emplace_back(*e);
     // everything the child needs is built before fork: after it, only async-signal-safe calls
     std::vector<char*> argv, envp;
     for (auto& a : args) argv.push_back(a.data());
@@ -199,7 +226,7 @@ class Children {
       ::execve(argv[0], argv.data(), envp.data());
       ::_exit(127);
     }
-    running_[pid] = {p, "", ""};
+    running_[pid] = {p, "", "", threads};
     if (opt_.progress)
       event("sweep: [" + std::to_string(p.index) + "] " + short_dir(p) + " (n_b=" + std::to_string(p.n_b) +
                 " seed=" + std::to_string(p.seed) + ") started",
@@ -268,6 +295,7 @@ class Children {
   bool tty_;
   std::map<pid_t, Running> running_;
   int shown_ = 0;  ///< lines of the block on the terminal now
+  int threads_;    ///< the sweep's threads (--threads, OMP_NUM_THREADS or every core)
 };
 
 }  // namespace

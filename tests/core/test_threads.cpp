@@ -19,7 +19,7 @@ namespace {
 struct Result {
   std::vector<Vec3> x, v, f;
   int blocks = 0;
-  std::size_t rebuilds = 0;
+  std::size_t rebuilds = 0, near_rebuilds = 0, checks = 0;
 };
 
 // `steps` velocity-Verlet steps at `threads` threads, the box compressing at `rate` per axis
@@ -46,6 +46,8 @@ Result run(const Snapshot& s, int threads, int steps, double rate, std::size_t p
   for (std::size_t k = 0; k < sys.particles.size(); ++k) r.f[std::size_t(sys.particles.id[k])] = sys.particles.force[k];
   r.blocks = blocks;
   r.rebuilds = sys.neighbor_list().rebuilds();
+  r.near_rebuilds = sys.neighbor_list().near_rebuilds();
+  r.checks = sys.neighbor_list().displacement_checks();
   return r;
 }
 
@@ -56,7 +58,7 @@ std::size_t differing(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return n;
 }
 
-void expect_thread_independent(const Snapshot& s, int steps, double rate, std::size_t prefetch_min) {
+Result expect_thread_independent(const Snapshot& s, int steps, double rate, std::size_t prefetch_min) {
   const int saved = thread_count();
   const Result one = run(s, 1, steps, rate, prefetch_min);
   EXPECT_EQ(one.blocks, 1);
@@ -64,11 +66,13 @@ void expect_thread_independent(const Snapshot& s, int steps, double rate, std::s
     const Result r = run(s, t, steps, rate, prefetch_min);
     EXPECT_EQ(r.blocks, t) << "the threaded loop did not run";
     EXPECT_EQ(r.rebuilds, one.rebuilds);
+    EXPECT_EQ(r.near_rebuilds, one.near_rebuilds);
     EXPECT_EQ(differing(r.x, one.x), 0u) << t << " threads: positions differ from 1 thread";
     EXPECT_EQ(differing(r.v, one.v), 0u) << t << " threads: velocities differ from 1 thread";
     EXPECT_EQ(differing(r.f, one.f), 0u) << t << " threads: forces differ from 1 thread";
   }
   set_thread_count(saved);
+  return one;
 }
 
 Snapshot with_random_velocities(Snapshot s, double vmax, std::uint64_t seed) {
@@ -97,6 +101,15 @@ TEST(Threads, SeaOfFinesFlatTraversalUnderCompressionIsBitwiseIndependent) {
   // row (the flat traversal), many list rebuilds and a re-sort on the way
   const Snapshot gas = with_random_velocities(states::random_gas(100, 3000, 0.2 * states::kRadiusA, 0.45, 3), 0.5, 3);
   expect_thread_independent(gas, 400, -40.0, std::size_t(1) << 30);
+}
+
+TEST(Threads, LargeSystemWithThreadedListChecksAndNearListIsBitwiseIndependent) {
+  // 8 copies of W1 (8400 particles): above the size where the displacement check and the near
+  // list's refresh run on threads too; compressed, so both happen on the way
+  const Snapshot s = with_random_velocities(states::tile(states::peer_state("packed_w1"), 2), 20.0, 4);
+  const Result one = expect_thread_independent(s, 1500, -200.0, std::size_t(1) << 30);
+  EXPECT_GE(one.near_rebuilds, 3u) << "the near list was not refreshed: the test does not cover it";
+  EXPECT_GE(one.checks, 3u) << "no displacement check ran: the test does not cover it";
 }
 
 TEST(Threads, SetThreadCountRejectsZero) {
