@@ -9,7 +9,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
-option(GRANMIX_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(GRANMIX_NATIVE "Optimise for this machine's CPU (-march=native); OFF: a portable build (GRANMIX_ARCH)" ON)
+# With GRANMIX_NATIVE=OFF: the -march of the build. Empty is the compiler's default target
+# (x86-64 on Debian: runs on every x86-64 node of a cluster with mixed CPUs); x86-64-v3 needs
+# AVX2. docs/performance.md ("Portable build") gives the cost.
+set(GRANMIX_ARCH "" CACHE STRING "-march value when GRANMIX_NATIVE=OFF (empty: the compiler's default)")
 option(GRANMIX_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 # inside another project (add_subdirectory), only the libraries and the CLI are built by default
 option(GRANMIX_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
@@ -17,10 +21,34 @@ option(GRANMIX_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TO
 option(GRANMIX_WITH_PORES "Build the CGAL pore analyser" ON)
 option(GRANMIX_WITH_SUNDIALS "Build the SUNDIALS equilibrium check and integrators" ON)
 option(GRANMIX_FUZZ "Build the libFuzzer targets in fuzz/ (clang; docs/fuzzing.md)" OFF)
+# The Python module (python/, docs/python.md): on by default when pybind11 is found. Debian's
+# pybind11-dev goes with Debian's /usr/bin/python3; an interpreter first on PATH (pyenv, conda)
+# would build a module that interpreter cannot load, so /usr/bin/python3 is preferred.
+if(NOT DEFINED GRANMIX_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the granmix module")
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  set(_granmix_python_default OFF)
+  # not with the sanitizers: an instrumented extension does not load into a plain interpreter
+  if(pybind11_FOUND AND PROJECT_IS_TOP_LEVEL AND NOT GRANMIX_SANITIZE AND NOT GRANMIX_FUZZ)
+    set(_granmix_python_default ON)
+  endif()
+endif()
+option(GRANMIX_PYTHON "Build the Python module granmix (pybind11)" ${_granmix_python_default})
+# The module libraries are linked into the Python extension (a shared object), so they are
+# position independent; installed, they serve other shared libraries too. The engine's cost
+# of -fPIC is measured in docs/performance.md ("Portable build").
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(GRANMIX_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
+elseif(NOT GRANMIX_NATIVE AND GRANMIX_ARCH)
+  add_compile_options(-march=${GRANMIX_ARCH})
 endif()
 if(GRANMIX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -44,6 +72,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+include(GNUInstallDirs)
 
 # Version string recorded in every run's output.
 execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -59,7 +88,8 @@ endif()
 function(granmix_module name)
   file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   add_library(granmix_${name} STATIC ${srcs} ${ARGN})
-  target_include_directories(granmix_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(granmix_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(granmix_${name} PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
   target_compile_features(granmix_${name} PUBLIC cxx_std_20)
 endfunction()
@@ -137,6 +167,12 @@ if(TARGET granmix_sundials)
   target_link_libraries(granmix_all INTERFACE granmix_sundials)
 endif()
 add_library(granmix::granmix ALIAS granmix_all)
+
+if(GRANMIX_PYTHON)
+  add_subdirectory(python)
+endif()
+
+include(cmake/install.cmake)  # cmake --install: CLI, headers, libraries, granmixConfig.cmake
 
 if(GRANMIX_BUILD_TESTS)
   enable_testing()

@@ -76,4 +76,30 @@ if(GRANMIX_JUPYTER_NBCONVERT)
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/run_notebooks.sh ${PROJECT_SOURCE_DIR}
                    ${GRANMIX_JUPYTER_NBCONVERT} $<TARGET_FILE:granmix>)
   set_tests_properties(notebooks PROPERTIES TIMEOUT 300)
+  if(TARGET granmix_python)  # the notebooks use the module (notebooks/granmix_nb.py)
+    set_tests_properties(notebooks PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  endif()
+endif()
+
+# The Python module (tests/python, pytest): left out when it is not built (GRANMIX_PYTHON) or
+# pytest is missing (Debian: python3-pytest).
+if(TARGET granmix_python)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest" RESULT_VARIABLE _granmix_no_pytest
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_granmix_no_pytest EQUAL 0)
+    add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python PROPERTIES TIMEOUT 600 ENVIRONMENT
+                         "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANMIX_EXE=$<TARGET_FILE:granmix>;PYTHONDONTWRITEBYTECODE=1")
+  else()
+    message(STATUS "pytest not found for ${Python_EXECUTABLE}: ctest `python` left out")
+  endif()
+endif()
+
+# cmake --install into a temporary prefix, then an outside project with find_package(granmix)
+# built against it and run (tests/cmake_consumer). Not in the sanitizer builds: their libraries
+# need the sanitizer runtime at the consumer's link, which the package does not carry.
+if(NOT GRANMIX_SANITIZE AND NOT GRANMIX_FUZZ)
+  add_test(NAME cmake_install_consumer
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cmake_consumer/check_install.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(cmake_install_consumer PROPERTIES TIMEOUT 900)
 endif()
