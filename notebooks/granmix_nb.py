@@ -9,7 +9,9 @@ the per-run states.csv files under DIR/runs/ are combined.
 
 GRANMIX_SAVE_FIGURES=1 makes `save()` write each figure as docs/figures/NAME.png (dpi 90).
 
-Only numpy, h5py and matplotlib (Debian's python3-* packages) are used.
+The paper's formulas, snapshots and pores come from the granmix Python module (`gm`, its
+predictions `th` = granmix.theory; docs/python.md): from PYTHONPATH, else from the build tree
+(build/release/python, then build/*/python). Besides it: numpy and matplotlib.
 """
 from __future__ import annotations
 
@@ -37,15 +39,36 @@ REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SWEEP = REPO / "notebooks" / "data"
 FIGURES = REPO / "docs" / "figures"
 
+
+def _import_granmix():
+    """The granmix module: from PYTHONPATH, else from a build of this repository."""
+    try:
+        import granmix
+        return granmix
+    except ImportError:
+        pass
+    for cand in [REPO / "build" / "release" / "python"] + sorted(REPO.glob("build/*/python")):
+        if (cand / "granmix" / "__init__.py").exists():
+            sys.path.insert(0, str(cand))
+            import granmix
+            return granmix
+    raise ImportError("the notebooks need the granmix Python module: build it (cmake --preset release && "
+                      "cmake --build build/release; pybind11-dev, GRANMIX_PYTHON=ON) or put its folder on "
+                      "PYTHONPATH (docs/python.md)")
+
+
+gm = _import_granmix()
+th = gm.theory
+
 # ---- the paper's constants (Kumar et al. 2016; docs/analysis.md for the fixes) ----
 PHI = 0.05                      # V_B / V_A (Eq. phidefn)
-BETA_MIN = PHI / (1 + PHI)      # 0.0476, the monodisperse reference (Eq. betadefn)
-NU_C0 = 0.646                   # nu_c of the monodisperse case
+BETA_MIN = th.beta_min(PHI)     # 0.0476, the monodisperse reference (Eq. betadefn)
+NU_C0 = 0.646                   # nu_c of the monodisperse case (default of th.nu_c_linear)
 NU_C1 = 0.682                   # the paper's fit parameter of Eq. nuceqn (beta <= 0.8)
-NU_C2 = NU_C0 * (1 + PHI)       # Eq. nuceqn1, 0.678
-P0_PAPER = 0.043                # p_0 of uniform size distributions
+NU_C2 = th.nu_c2(NU_C0, PHI)    # Eq. nuceqn1, 0.678
+P0_PAPER = th.P0_STAR           # p_0 of uniform size distributions, 0.043
 D_PAPER = 0.425                 # slope of <Delta_c> = D ln(nu/nu_c) (Fig. Dcalc)
-LAMBDA = 0.4                    # minimum linear compacity (appendix B)
+LAMBDA = th.LAMBDA_FIT          # minimum linear compacity (appendix B), 0.4
 # appendix A: r_B/r_A that just fills the void of A in each lattice
 LATTICE = {"triangle": 2 / math.sqrt(3) - 1,        # 0.1547
            "tetrahedron": math.sqrt(1.5) - 1,        # 0.2247
@@ -265,18 +288,11 @@ def pick_snapshot(nu, which="smallest", seed=None, sweep=None):
 
 
 def read_snapshot(path):
-    """position (N,3), radius (N), species (N), box lengths (3) and /state attrs of a snapshot."""
-    import h5py
-    with h5py.File(path, "r") as f:
-        pos = np.asarray(f["particles/position"][...], dtype=float)
-        rad = np.asarray(f["particles/radius"][...], dtype=float)
-        sp = np.asarray(f["particles/species"][...], dtype=int)
-        L = np.asarray(f["box"].attrs["lengths"], dtype=float)
-        attrs = {}
-        if "state" in f:
-            for k, v in f["state"].attrs.items():
-                attrs[k] = v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v)
-    return {"position": np.mod(pos, L), "radius": rad, "species": sp, "box": L, "attrs": attrs}
+    """position (N,3), radius (N), species (N), box lengths (3) and /state attrs of a snapshot
+    (granmix.read_snapshot)."""
+    d = gm.read_snapshot(path)
+    return {"position": np.mod(d["position"], d["box"]), "radius": d["radius"], "species": d["species"].astype(int),
+            "box": d["box"], "attrs": d["attributes"]}
 
 
 def read_json(path):
@@ -310,79 +326,69 @@ def granmix_exe(command=None):
 
 # ---------------------------------------------------------------- the paper's curves
 def size_ratio_of_beta(beta, phi=PHI):
-    beta = np.asarray(beta, dtype=float)
-    return phi ** (1 / 3) * ((1 - beta) / beta) ** (1 / 3)
+    """Eq. radiusratio (th.size_ratio_from_beta)."""
+    return th.size_ratio_from_beta(phi, np.asarray(beta, dtype=float))
 
 
 def beta_of_n_b(n_b, n_a=1000):
-    return np.asarray(n_b, dtype=float) / (n_a + np.asarray(n_b, dtype=float))
+    """Eq. betadefn (th.beta)."""
+    return th.beta(n_a, np.asarray(n_b, dtype=float))
 
 
 def O1T(beta, phi=PHI):
-    """Eq. o1o2eqnfull1 (all particles)."""
-    b = np.asarray(beta, dtype=float)
-    return ((1 - b) ** (2 / 3) + phi ** (1 / 3) * b ** (2 / 3)) * ((1 - b) ** (1 / 3) + phi ** (2 / 3) * b ** (1 / 3)) / (1 + phi)
+    """Eq. o1o2eqnfull1 (all particles; th.O1T_phi)."""
+    return th.O1T_phi(np.asarray(beta, dtype=float), phi)
 
 
 def O2T(beta, phi=PHI):
-    b = np.asarray(beta, dtype=float)
-    return ((1 - b) ** (1 / 3) + phi ** (2 / 3) * b ** (1 / 3)) ** 3 / (1 + phi) ** 2
+    """Eq. o1o2eqnfull1 (th.O2T_phi)."""
+    return th.O2T_phi(np.asarray(beta, dtype=float), phi)
 
 
 def mean_r_T(beta, phi=PHI):
-    """<r>^T / r_A (Eq. rmomentfull)."""
+    """<r>^T / r_A (Eq. rmomentfull; th.bidisperse_moments)."""
     b = np.asarray(beta, dtype=float)
-    return (1 - b) + b * size_ratio_of_beta(b, phi)
+    return th.bidisperse_moments(1.0, size_ratio_of_beta(b, phi), b)
 
 
 def nu_c_linear(beta, nu_c1=NU_C1, nu_c0=NU_C0, beta_min=BETA_MIN):
-    """Eq. nuceqn."""
-    return nu_c0 + (nu_c1 - nu_c0) * (np.asarray(beta, dtype=float) - beta_min) / (1 - beta_min)
+    """Eq. nuceqn (th.nu_c_linear)."""
+    return th.nu_c_linear(np.asarray(beta, dtype=float), beta_min, nu_c0, nu_c1)
 
 
 def fit_nu_c1(beta, nu_c, nu_c0=NU_C0, beta_min=BETA_MIN, beta_max=0.8):
-    """Least squares for the one parameter nu_c1 of Eq. nuceqn with nu_c0 fixed, beta <= 0.8."""
-    b = np.asarray(beta, dtype=float)
-    y = np.asarray(nu_c, dtype=float)
-    m = (b <= beta_max) & ~np.isnan(y)
-    s = (b[m] - beta_min) / (1 - beta_min)
-    if not m.any() or np.dot(s, s) == 0:
-        return math.nan
-    return nu_c0 + np.dot(s, y[m] - nu_c0) / np.dot(s, s)
+    """Least squares for the one parameter nu_c1 of Eq. nuceqn with nu_c0 fixed, beta <= 0.8
+    (th.fit_nu_c1; NaN skipped)."""
+    return th.fit_nu_c1(np.asarray(beta, dtype=float), np.asarray(nu_c, dtype=float), beta_min, nu_c0, beta_max)
 
 
 def omega(r, mean_r):
-    """Eq. omegaapp."""
-    return 2 * np.pi * (1 - np.sqrt(1 - (mean_r / (r + mean_r)) ** 2))
+    """Eq. omegaapp (th.Omega)."""
+    return th.Omega(r, mean_r)
 
 
 def bidisperse_g(beta, chi=1.0, kind="g3", phi=PHI, r_a=1.0):
     """g_3 (Eq. g_3defnbi2) or g_s (Eq. g_sdefnbi2) of the whole mixture (f_B = beta,
-    r_B from Eq. radiusratio): the dashed 'T' lines (rattlers included)."""
+    r_B from Eq. radiusratio): the dashed 'T' lines (rattlers included). th.g3 / th.g_s."""
     b = np.asarray(beta, dtype=float)
     rb = r_a * size_ratio_of_beta(b, phi)
-    fa, fb = 1 - b, b
-    mr = fa * r_a + fb * rb
-    r3 = fa * r_a ** 3 + fb * rb ** 3
-    wa, wb = fa / omega(r_a, mr), chi * fb / omega(rb, mr)
     if kind == "g3":
-        return (r_a ** 3 * wa + rb ** 3 * wb) / (wa + wb) / r3
+        return th.g3(r_a, rb, b, chi)
     if kind == "gs":
-        return mr * (r_a ** 2 * wa + rb ** 2 * wb) / (wa + wb) / r3
+        return th.g_s(r_a, rb, b, chi)
     raise ValueError(kind)
 
 
+def fit_D(mean_Delta, nu, nu_c):
+    """D of <Delta_c> = D ln(nu/nu_c): the slope through the origin over nu > nu_c (th.fit_D)."""
+    return th.fit_D(np.asarray(mean_Delta, float), np.asarray(nu, float), np.asarray(nu_c, float))
+
+
 def collision_time(r_b_over_r_a, r_a=1.5e-3, density=2000.0, k=5e8, gamma=1.0):
-    """t_c of a BB contact (section 2): pi / sqrt(k/m_BB - (gamma/2 m_BB)^2), m_BB = m_B/2."""
+    """t_c of a BB contact (section 2): pi / sqrt(k/m_BB - (gamma/2 m_BB)^2), m_BB = m_B/2
+    (granmix.contact_duration)."""
     rb = r_a * np.asarray(r_b_over_r_a, dtype=float)
-    m = density * 4 / 3 * np.pi * rb ** 3 / 2
-    return np.pi / np.sqrt(k / m - (gamma / (2 * m)) ** 2)
-
-
-def fit_through_origin(x, y):
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    m = ~np.isnan(x) & ~np.isnan(y)
-    return float(np.dot(x[m], y[m]) / np.dot(x[m], x[m])) if m.any() else math.nan
+    return gm.contact_duration(rb, rb, density, k, gamma)
 
 
 # ---------------------------------------------------------------- drawing
@@ -414,7 +420,7 @@ def plot_vs(ax, S, y, x="beta", open_symbols=False, label=True, marker="o", ms=5
 
 
 def beta_axis(ax, S=None, ylabel=None, log=False):
-    ax.set_xlabel(r"$\beta = N_B^T/(N_A^T+N_B^T)$")
+    ax.set_xlabel(r"fraction of fines $\beta = N_B^T/(N_A^T+N_B^T)$")
     if ylabel:
         ax.set_ylabel(ylabel)
     if log:
@@ -446,8 +452,26 @@ def rel_err(pred, meas):
     return (pred[m] - meas[m]) / meas[m]
 
 
+def letter_panels(fig):
+    """Titles the panels of a figure with several (a), (b), ... (a twin axis shares its
+    panel's letter; a title that already starts with "(" is kept)."""
+    panels = []
+    for ax in fig.axes:
+        if not ax.get_visible() or any(ax.get_position().bounds == p.get_position().bounds for p in panels):
+            continue
+        panels.append(ax)
+    if len(panels) < 2:
+        return
+    for i, ax in enumerate(panels):
+        t = ax.get_title()
+        if not t.startswith("("):
+            ax.set_title(f"({chr(ord('a') + i)}) {t}".rstrip(), fontsize=9, loc="left" if not t else "center")
+
+
 def save(fig, name):
-    """Writes docs/figures/NAME.png when GRANMIX_SAVE_FIGURES=1; returns the path or None."""
+    """Letters the panels (letter_panels), then writes docs/figures/NAME.png when
+    GRANMIX_SAVE_FIGURES=1; returns the path or None."""
+    letter_panels(fig)
     if os.environ.get("GRANMIX_SAVE_FIGURES", "0") not in ("1", "true", "yes"):
         return None
     FIGURES.mkdir(parents=True, exist_ok=True)
@@ -478,24 +502,19 @@ def renderer():
 
 # ---------------------------------------------------------------- pores
 def pores_of(snap, species="A", cache=None):
-    """Body and throat radii (m) of a snapshot: by `granmix pores SNAP --species A` when a
-    binary with the command exists, else from a shipped CSV next to the snapshot
+    """Body and throat radii (m) of a snapshot: by granmix.pores (the `granmix pores` code) when
+    the module has the pore analyser, else from a shipped CSV next to the snapshot
     (pores_<species>_<snapshot stem>.csv[.gz]). Returns (bodies, throats, source)."""
     snap = Path(snap)
-    exe = granmix_exe("pores")
-    if exe is not None:
-        out = Path(cache or tempfile.mkdtemp(prefix="granmix_pores_")) / f"pores_{species}_{snap.stem}.csv"
-        r = subprocess.run([str(exe), "pores", str(snap), "--species", species, "--out", str(out)],
-                           capture_output=True, text=True, timeout=600)
-        if r.returncode == 0 and out.exists():
-            t = read_csv(out)
-            return _split_pores(t) + (f"{exe.relative_to(REPO) if exe.is_relative_to(REPO) else exe} pores",)
-        print("granmix pores failed:", r.stderr.strip()[:300])
+    if gm.HAVE_PORES:
+        p = gm.pores(snap, species=species)
+        return (np.asarray(p["body_table"]["radius"], float), np.asarray(p["throat_table"]["radius"], float),
+                f"granmix.pores(species={species!r})")
     for ext in (".csv", ".csv.gz"):
         f = snap.parent / f"pores_{species}_{snap.stem}{ext}"
         if f.exists():
             return _split_pores(read_csv(f)) + (str(f.relative_to(REPO) if f.is_relative_to(REPO) else f),)
-    return None, None, "no granmix binary with `pores` and no shipped pores CSV for " + str(snap)
+    return None, None, "granmix built without the pore analyser and no shipped pores CSV for " + str(snap)
 
 
 def _split_pores(t):
