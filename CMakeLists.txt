@@ -12,7 +12,7 @@ endif()
 option(GRANMIX_NATIVE "Optimise for this machine's CPU (-march=native); OFF: a portable build (GRANMIX_ARCH)" ON)
 # With GRANMIX_NATIVE=OFF: the -march of the build. Empty is the compiler's default target
 # (x86-64 on Debian: runs on every x86-64 node of a cluster with mixed CPUs); x86-64-v3 needs
-# AVX2. docs/performance.md ("Portable build") gives the cost.
+# AVX2. docs/performance.md ("Portable build and -fPIC") gives the cost.
 set(GRANMIX_ARCH "" CACHE STRING "-march value when GRANMIX_NATIVE=OFF (empty: the compiler's default)")
 option(GRANMIX_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 # inside another project (add_subdirectory), only the libraries and the CLI are built by default
@@ -39,9 +39,12 @@ endif()
 option(GRANMIX_PYTHON "Build the Python module granmix (pybind11)" ${_granmix_python_default})
 # The module libraries are linked into the Python extension (a shared object), so they are
 # position independent; installed, they serve other shared libraries too. The engine's cost
-# of -fPIC is measured in docs/performance.md ("Portable build").
+# of -fPIC is measured in docs/performance.md ("Portable build and -fPIC").
 if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+if(GRANMIX_PYTHON AND NOT CMAKE_POSITION_INDEPENDENT_CODE)
+  message(FATAL_ERROR "GRANMIX_PYTHON needs CMAKE_POSITION_INDEPENDENT_CODE=ON (the extension links the module libraries)")
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -172,7 +175,7 @@ if(GRANMIX_PYTHON)
   add_subdirectory(python)
 endif()
 
-include(cmake/install.cmake)  # cmake --install: CLI, headers, libraries, granmixConfig.cmake
+include(${PROJECT_SOURCE_DIR}/cmake/install.cmake)  # cmake --install: CLI, headers, libraries, granmixConfig.cmake
 
 if(GRANMIX_BUILD_TESTS)
   enable_testing()
