@@ -465,7 +465,7 @@ def letter_panels(fig):
     for i, ax in enumerate(panels):
         t = ax.get_title()
         if not t.startswith("("):
-            ax.set_title(f"({chr(ord('a') + i)}) {t}".rstrip(), fontsize=9, loc="left" if not t else "center")
+            ax.set_title(f"({chr(ord('a') + i)}) {t}".rstrip(), fontsize=10, loc="left" if not t else "center")
 
 
 def save(fig, name):
