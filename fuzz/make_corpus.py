@@ -112,7 +112,8 @@ def main():
         with open(os.path.join(LMP, name), "w") as f:
             f.write(text)
         out = os.path.join(SNAP, "granmix_" + name.replace(".data", ".h5"))
-        subprocess.run([exe, "import-lammps", os.path.join(LMP, name), "--out", out], check=True,
+        subprocess.run([exe, "import-lammps", os.path.join(LMP, name), "--out", out, "--law", "linear",
+                        "--stiffness", "5e8", "--viscosity", "1", "--background-viscosity", "0.1"], check=True,
                        stdout=subprocess.DEVNULL)
         # and the LAMMPS file granmix writes back (export-lammps)
         subprocess.run([exe, "export-lammps", out, "--out", os.path.join(LMP, "export_" + name)], check=True,

@@ -192,7 +192,9 @@ def main():
             data = WORKLOADS[wl]["data"]
             with gzip.open(os.path.join(PEER, data + ".gz"), "rb") as src, open(os.path.join(tmp, data), "wb") as dst:
                 shutil.copyfileobj(src, dst)
-            run([args.granmix, "import-lammps", os.path.join(tmp, data), "--out", os.path.join(tmp, wl + ".h5")], tmp)
+            # LAMMPS' write_data records no material: the peer's physics (common.lmp) as options
+            run([args.granmix, "import-lammps", os.path.join(tmp, data), "--out", os.path.join(tmp, wl + ".h5"),
+                 "--law", "linear", "--stiffness", "5e8", "--viscosity", "1", "--background-viscosity", "0.1"], tmp)
         if not args.no_compress:
             # compression starts from a relaxed packing of the same mixture at nu_0 = 0.64 (where
             # the protocol's loading starts), made by the engine and cached in the build tree

@@ -1,6 +1,8 @@
 // LAMMPS data files, atom_style sphere ("id type diameter density x y z [ix iy iz]"), so that
-// LAMMPS users can bring their packings (granmix import-lammps) and so that the peer
-// benchmark runs the very same states in both programs.
+// LAMMPS users can bring their packings (granmix import-lammps), so that the peer benchmark
+// runs the very same states in both programs, and so that the states of a `granmix
+// lammps-deck` run come back with the material they were made with (the title line's record).
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -23,18 +25,122 @@ std::string strip_comment(std::string s) {
   return s;
 }
 bool blank(const std::string& s) { return s.find_first_not_of(" \t\r") == std::string::npos; }
+
+/// The Material fields a record may hold, by configuration key.
+struct Field {
+  const char* key;
+  double Material::*member;
+};
+constexpr Field kFields[] = {{"stiffness", &Material::stiffness},
+                             {"viscosity", &Material::viscosity},
+                             {"hertz_stiffness", &Material::hertz_stiffness},
+                             {"hertz_restitution", &Material::hertz_restitution},
+                             {"hertz_max_overlap", &Material::hertz_max_overlap},
+                             {"background_viscosity", &Material::background_viscosity}};
+const Field* field(const std::string& key) {
+  for (const auto& f : kFields)
+    if (key == f.key) return &f;
+  return nullptr;
+}
+std::string shortest(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
 }  // namespace
 
-Snapshot read_lammps_data(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, 0, "cannot open");
-  return read_lammps_data(in, path);
+std::vector<std::string> material_parameters(const std::string& law) {
+  if (law == "linear") return {"stiffness", "viscosity", "background_viscosity"};
+  if (law == "hertz") return {"hertz_stiffness", "hertz_restitution", "hertz_max_overlap", "background_viscosity"};
+  throw std::invalid_argument("material: law '" + law + "' is not a registered contact law (linear, hertz)");
 }
 
-Snapshot read_lammps_data(std::istream& in, const std::string& path) {
+std::string material_record_text(const Material& m) {
+  std::string out = std::string(kMaterialMarker) + " law=" + m.law;
+  for (const auto& key : material_parameters(m.law)) out += " " + key + "=" + shortest(m.*(field(key)->member));
+  return out;
+}
+
+MaterialRecord parse_material_record(const std::string& title, const std::string& origin) {
+  MaterialRecord r;
+  const auto at = title.find(kMaterialMarker);
+  if (at == std::string::npos) return r;
+  std::istringstream words(title.substr(at + std::string(kMaterialMarker).size()));
+  std::string w;
+  auto bad = [&](const std::string& what) {
+    throw std::invalid_argument(origin + ": material record in the title line: " + what);
+  };
+  while (words >> w) {
+    const auto eq = w.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == w.size()) bad("'" + w + "' is not key=value");
+    const std::string key = w.substr(0, eq), value = w.substr(eq + 1);
+    if (key == "law") {
+      r.law = value;
+      continue;
+    }
+    if (!field(key)) bad("unknown key '" + key + "' (known: law, stiffness, viscosity, background_viscosity, hertz_*)");
+    double x = 0;
+    const auto res = std::from_chars(value.data(), value.data() + value.size(), x);
+    if (res.ec != std::errc() || res.ptr != value.data() + value.size() || !std::isfinite(x))
+      bad(key + " = '" + value + "' is not a finite number");
+    r.values[key] = x;
+  }
+  return r;
+}
+
+Material resolve_material(const MaterialRecord& given, const MaterialRecord& recorded, double density,
+                          const std::string& origin) {
+  Material m;
+  m.density = density;
+  const std::optional<std::string> law = given.law ? given.law : recorded.law;
+  if (!law)
+    throw std::invalid_argument(origin + ": the contact law is neither recorded in the data file's title (\"" +
+                                std::string(kMaterialMarker) + " law=...\") nor given (--law linear|hertz)");
+  m.law = *law;
+  std::string missing;
+  for (const auto& key : material_parameters(m.law)) {
+    auto g = given.values.find(key);
+    auto r = recorded.values.find(key);
+    if (g != given.values.end()) m.*(field(key)->member) = g->second;
+    else if (r != recorded.values.end()) m.*(field(key)->member) = r->second;
+    else {
+      std::string opt = key;
+      for (auto& c : opt)
+        if (c == '_') c = '-';
+      missing += (missing.empty() ? "" : ", ") + key + " (--" + opt + ")";
+    }
+  }
+  if (!missing.empty())
+    throw std::invalid_argument(origin + ": the " + m.law + " law needs " + missing +
+                                ": neither recorded in the data file's title nor given as an option");
+  try {
+    m.validate();
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(origin + ": " + e.what());
+  }
+  return m;
+}
+
+Snapshot read_lammps_data(const std::string& path) { return read_lammps_data_file(path).snapshot; }
+
+Snapshot read_lammps_data(std::istream& in, const std::string& path) { return read_lammps_data_file(in, path).snapshot; }
+
+LammpsData read_lammps_data_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, 0, "cannot open");
+  return read_lammps_data_file(in, path);
+}
+
+LammpsData read_lammps_data_file(std::istream& in, const std::string& path) {
   std::string line;
   int ln = 1;
   std::getline(in, line);  // title line
+  LammpsData data;
+  try {
+    data.recorded = parse_material_record(line, "LAMMPS data " + path + ":1");
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
   long long natoms = -1;
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   bool have_box[3] = {false, false, false};
@@ -116,12 +222,16 @@ Snapshot read_lammps_data(std::istream& in, const std::string& path) {
     if (vel.size() != atoms.size()) fail(path, 0, "Velocities section lists ids that are not atoms");
   }
   if (rho > 0) s.material.density = rho;
+  // what the title records over the paper's values (read_lammps_data's contract)
+  if (data.recorded.law) s.material.law = *data.recorded.law;
+  for (const auto& [key, v] : data.recorded.values) s.material.*(field(key)->member) = v;
   try {
     s.validate();
   } catch (const std::exception& e) {
     fail(path, 0, e.what());
   }
-  return s;
+  data.snapshot = std::move(s);
+  return data;
 }
 
 void write_lammps_data(const std::string& path, const Snapshot& s) {
@@ -129,7 +239,8 @@ void write_lammps_data(const std::string& path, const Snapshot& s) {
   AtomicFile file(path);  // refuses a symlink at `path`; random O_EXCL temporary
   std::ostringstream out;
   out << std::setprecision(17);
-  out << "granmix snapshot (species A -> type 1, B -> type 2)\n\n" << s.size() << " atoms\n2 atom types\n\n";
+  out << "granmix snapshot (species A -> type 1, B -> type 2); " << material_record_text(s.material) << "\n\n"
+      << s.size() << " atoms\n2 atom types\n\n";
   const Vec3 L = s.box.lengths();
   out << "0 " << L.x << " xlo xhi\n0 " << L.y << " ylo yhi\n0 " << L.z << " zlo zhi\n\nAtoms # sphere\n\n";
   for (std::size_t i = 0; i < s.size(); ++i)

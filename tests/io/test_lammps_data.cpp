@@ -1,6 +1,7 @@
 // LAMMPS data files (atom_style sphere): files written by LAMMPS' own write_data (tests/data/:
 // the peer's packed state W1, and a small bidisperse packing at the W2 size ratio), the header
-// forms the reader accepts, round trips, and refusal of files granmix cannot represent.
+// forms the reader accepts, round trips, refusal of files granmix cannot represent, and the
+// material: recorded in the title line, given as import-lammps options, refused when missing.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -38,6 +39,9 @@ std::string error_of(const std::string& path) {
   }
   return "";
 }
+
+/// The paper's material as import-lammps options: LAMMPS' own files record none.
+const std::string kPaperMaterial = " --law linear --stiffness 5e8 --viscosity 1 --background-viscosity 0.1";
 
 const double kEdge = 2.625705e-2;  // README: box edge of both packed states at nu = 0.82
 
@@ -138,7 +142,7 @@ TEST(LammpsData, CliExportThenImportReproducesALammpsFile) {
   TempDir d;
   const std::string p = shipped(d, "packed_small_bidisperse.data");
   const std::string h5 = d.file("s.h5"), back = d.file("back.data");
-  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + h5 + "'"), 0);
+  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + h5 + "'" + kPaperMaterial), 0);
   ASSERT_EQ(run("export-lammps '" + h5 + "' --out '" + back + "'"), 0);
   const Snapshot a = read_lammps_data(p), b = read_lammps_data(back);
   ASSERT_EQ(a.size(), b.size());
@@ -219,7 +223,7 @@ TEST(LammpsData, CliImportMatchesTheReader) {
   TempDir d;
   const std::string p = shipped(d, "packed_w1.data");
   const std::string out = d.file("w1.h5");
-  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + out + "'"), 0);
+  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + out + "'" + kPaperMaterial), 0);
   const Snapshot a = read_lammps_data(p), b = read_snapshot(out);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); i += 37) {
@@ -238,4 +242,106 @@ TEST(LammpsData, VelocitiesMustMatchTheAtomIds) {
                       "Atoms # sphere\n\n1 1 0.1 2000 0.1 0.1 0.1\n2 1 0.1 2000 0.5 0.5 0.5\n3 1 0.1 2000 0.8 0.2 0.5\n\n"
                       "Velocities\n\n1 1 0 0 0 0 0\n2 2 0 0 0 0 0\n4 4 0 0 0 0 0\n";
   EXPECT_NE(error_of(p), "") << "Velocities id 4 has no atom";
+}
+
+TEST(LammpsData, WriterRecordsTheMaterialAndTheReaderRestoresIt) {
+  TempDir d;
+  Snapshot s = read_lammps_data(shipped(d, "packed_small_bidisperse.data"));
+  s.material.stiffness = 7.25e8;
+  s.material.viscosity = 0.3;
+  s.material.background_viscosity = 0.05;
+  const std::string q = d.file("rec.data");
+  write_lammps_data(q, s);
+  std::ifstream in(q);
+  std::string title;
+  std::getline(in, title);
+  EXPECT_NE(title.find("granmix material: law=linear stiffness=7.25e+08 viscosity=0.3 background_viscosity=0.05"),
+            std::string::npos)
+      << title;
+  const LammpsData back = read_lammps_data_file(q);
+  ASSERT_TRUE(back.recorded.law.has_value());
+  EXPECT_EQ(back.recorded.values.size(), 3u) << "the linear law's parameters only";
+  EXPECT_EQ(back.snapshot.material, s.material) << "every parameter to the last bit";
+  // the Hertz law records its own parameters
+  s.material.law = "hertz";
+  s.material.hertz_stiffness = 2.5e12;
+  s.material.hertz_restitution = 0.7;
+  s.material.hertz_max_overlap = 0.1;
+  write_lammps_data(q, s);
+  const LammpsData h = read_lammps_data_file(q);
+  EXPECT_EQ(h.snapshot.material.law, "hertz");
+  EXPECT_EQ(h.snapshot.material.hertz_stiffness, 2.5e12);
+  EXPECT_EQ(h.snapshot.material.hertz_restitution, 0.7);
+  EXPECT_EQ(h.snapshot.material.hertz_max_overlap, 0.1);
+  EXPECT_EQ(h.recorded.values.count("stiffness"), 0u);
+}
+
+TEST(LammpsData, MaterialFromOptionsOverTheRecordAndMissingOnesRefused) {
+  MaterialRecord rec = parse_material_record("x; granmix material: law=linear stiffness=6e8 viscosity=0.5", "t");
+  MaterialRecord given;
+  // background_viscosity is in neither: refused, naming it and its option
+  try {
+    (void)resolve_material(given, rec, 2000, "f.data");
+    ADD_FAILURE() << "a missing background_viscosity was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("background_viscosity (--background-viscosity)"), std::string::npos) << m;
+    EXPECT_EQ(m.find("stiffness"), std::string::npos) << "stiffness is recorded: " << m;
+    EXPECT_NE(m.find("f.data"), std::string::npos) << m;
+  }
+  given.values["background_viscosity"] = 0.2;
+  given.values["stiffness"] = 9e8;  // the option wins over the record
+  const Material m = resolve_material(given, rec, 2500, "f.data");
+  EXPECT_EQ(m.stiffness, 9e8);
+  EXPECT_EQ(m.viscosity, 0.5);
+  EXPECT_EQ(m.background_viscosity, 0.2);
+  EXPECT_EQ(m.density, 2500);
+  // no law anywhere: refused, naming --law
+  try {
+    (void)resolve_material(MaterialRecord{}, MaterialRecord{}, 2000, "g.data");
+    ADD_FAILURE() << "a missing law was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--law"), std::string::npos) << e.what();
+  }
+  // a value Material::validate refuses
+  given.values["viscosity"] = -1;
+  EXPECT_THROW((void)resolve_material(given, rec, 2000, "f.data"), std::invalid_argument);
+  // malformed records
+  EXPECT_THROW((void)parse_material_record("granmix material: stiffness=abc", "t"), std::invalid_argument);
+  EXPECT_THROW((void)parse_material_record("granmix material: colour=red", "t"), std::invalid_argument);
+  EXPECT_THROW((void)parse_material_record("granmix material: stiffness", "t"), std::invalid_argument);
+  EXPECT_TRUE(parse_material_record("LAMMPS data file via write_data, version 29 Sep 2021", "t").empty());
+}
+
+TEST(LammpsData, CliImportTakesTheMaterialFromTheRecordOrTheOptionsAndRefusesNone) {
+  TempDir d;
+  const std::string p = shipped(d, "packed_w1.data");  // LAMMPS' write_data: no record
+  const std::string out = d.file("w1.h5");
+  const std::string err = d.file("err.txt");
+  const int rc = std::system((std::string(GRANMIX_EXE) + " import-lammps '" + p + "' --out '" + out + "' > /dev/null 2> '" +
+                              err + "'").c_str());
+  EXPECT_NE(rc, 0) << "a file without a material record and no options was imported";
+  std::ifstream e(err);
+  const std::string msg((std::istreambuf_iterator<char>(e)), std::istreambuf_iterator<char>());
+  EXPECT_NE(msg.find("--law"), std::string::npos) << msg;
+  EXPECT_FALSE(std::filesystem::exists(out)) << "no output on a refusal";
+  // options alone
+  ASSERT_EQ(run("import-lammps '" + p + "' --out '" + out + "' --law linear --stiffness 6e8 --viscosity 0.75 "
+                "--background-viscosity 0.2"),
+            0);
+  Snapshot s = read_snapshot(out);
+  EXPECT_EQ(s.material.stiffness, 6e8);
+  EXPECT_EQ(s.material.viscosity, 0.75);
+  EXPECT_EQ(s.material.background_viscosity, 0.2);
+  // a granmix-written file: its record alone, and an option over it
+  s.material.stiffness = 8e8;
+  const std::string q = d.file("rec.data");
+  write_lammps_data(q, s);
+  const std::string out2 = d.file("rec.h5");
+  ASSERT_EQ(run("import-lammps '" + q + "' --out '" + out2 + "'"), 0);
+  EXPECT_EQ(read_snapshot(out2).material, s.material);
+  std::filesystem::remove(out2);
+  ASSERT_EQ(run("import-lammps '" + q + "' --out '" + out2 + "' --viscosity 0.5"), 0);
+  EXPECT_EQ(read_snapshot(out2).material.viscosity, 0.5);
+  EXPECT_EQ(read_snapshot(out2).material.stiffness, 8e8);
 }
