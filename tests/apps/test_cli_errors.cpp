@@ -147,6 +147,43 @@ TEST(CliErrors, ImportLammpsRefusesMissingAndBrokenData) {
   const std::string h5 = good_snapshot(d);
   expect_failed_cleanly(d.run("import-lammps '" + h5 + "' --out '" + out + "'"), d, "good.h5",
                         "import-lammps given an HDF5 file");
+  // a valid file whose title records no material, and no material options: refused, naming
+  // what is missing, never the paper's values assumed
+  const std::string plain = d.write("plain.data", "LAMMPS data file via write_data\n\n1 atoms\n1 atom types\n\n"
+                                                  "0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n"
+                                                  "Atoms # sphere\n\n1 1 0.1 2000 0.5 0.5 0.5\n");
+  expect_failed_cleanly(d.run("import-lammps '" + plain + "' --out '" + out + "'"), d, "--law",
+                        "import-lammps without a material");
+  expect_failed_cleanly(d.run("import-lammps '" + plain + "' --out '" + out + "' --law linear --stiffness 5e8"), d,
+                        "viscosity", "import-lammps with only part of the material");
+  expect_failed_cleanly(d.run("import-lammps '" + plain + "' --out '" + out + "' --law linear --stiffness -5 "
+                              "--viscosity 1 --background-viscosity 0.1"),
+                        d, "stiffness", "import-lammps with a negative stiffness");
+  expect_failed_cleanly(d.run("import-lammps '" + plain + "' --out '" + out + "' --law nope"), d, "nope",
+                        "import-lammps with an unknown law");
+}
+
+TEST(CliErrors, LammpsDeckRefusesMissingAndUnsupportedConfigurations) {
+  CliDir d;
+  const std::string out = d.file("out.file");
+  expect_failed_cleanly(d.run("lammps-deck '" + d.file("missing.toml") + "' --out '" + out + "'"), d, "missing.toml",
+                        "lammps-deck, missing config");
+  const std::string hertz = d.write("hertz.toml", "[material]\nlaw = \"hertz\"\n");
+  expect_failed_cleanly(d.run("lammps-deck '" + hertz + "' --out '" + out + "'"), d, "material.law",
+                        "lammps-deck, the Hertz law");
+  const std::string ok = d.write("ok.toml", "");
+  expect_failed_cleanly(d.run("lammps-deck '" + ok + "' --out '" + out + "' --n-b 10"), d, "n_b",
+                        "lammps-deck, r_B > r_A");
+  expect_failed_cleanly(d.run("lammps-deck '" + ok + "' --out '" + out + "' --name 'a b'"), d, "name",
+                        "lammps-deck, a bad name");
+  expect_failed_cleanly(d.run("lammps-deck '" + ok + "' --out '" + out + "' --no-such-option"), d, "--no-such-option",
+                        "lammps-deck --no-such-option");
+  // and a good one writes the deck and its gas, and names them
+  const CliResult r = d.run("lammps-deck '" + ok + "' --out '" + d.file("deck") + "' --n-b 400");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(d.file("deck/in.ok")));
+  EXPECT_TRUE(fs::exists(d.file("deck/gas.data")));
+  EXPECT_NE(r.out.find("\"particles\":1400"), std::string::npos) << r.out;
 }
 
 TEST(CliErrors, RunAndSweepRefuseMissingAndBadConfigurations) {
