@@ -75,7 +75,7 @@ void setup(std::ostream& o, const Params& p, const std::string& data) {
     << "variable contacts equal c_zsum/2\n"
     << "variable fmean equal c_fsum/(v_contacts+(v_contacts==0))\n"
     << "thermo_style custom step time v_nu c_pvir v_pn ke v_contacts v_fmean\n"
-    << "thermo_modify norm no\n";
+    << "thermo_modify norm no flush yes\n";
 }
 
 /// Deformation to nu_target at the volumetric true strain rate `rate` (1/s), then a change_box
