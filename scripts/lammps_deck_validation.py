@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """granmix's protocol on LAMMPS (granmix lammps-deck) against granmix's own runs.
 
-For each N_B (default: the paper's 50 and 1500, examples/paper.toml, seed 1):
+For each N_B (default: the paper's 50 and 1500, examples/paper.toml) and seed (default 1):
   1. `granmix lammps-deck CONFIG --n-b N --seed S --out WORK/nbN` writes in.paper_nbN and gas.data
      (granmix's own gas of that seed);
   2. `mpirun -np NP lmp -in in.paper_nbN` runs it in WORK/nbN (skipped when done.txt is there:
@@ -17,8 +17,10 @@ For each N_B (default: the paper's 50 and 1500, examples/paper.toml, seed 1):
      docs/data/lammps_deck/compare.csv (one row per state).
 
 usage: /usr/bin/python3 scripts/lammps_deck_validation.py [--build build/release] [--work runs/lammps_deck]
-         [--n-b 50 1500] [--np 2] [--config examples/paper.toml] [--table docs/data/lammps_deck/compare.csv]
-         [--no-run]
+         [--n-b 50 1500] [--seeds 1 [2]] [--np 2] [--config examples/paper.toml]
+         [--table docs/data/lammps_deck/compare.csv] [--no-run]
+(seed 1 runs in WORK/nbN, seed S > 1 in WORK/nbN_seedS; each row is compared with granmix's run
+of the same seed, the same gas)
 """
 import argparse
 import csv
@@ -84,17 +86,17 @@ def granmix_rows(n_b):
     return out
 
 
-def run_one(args, n_b):
-    work = os.path.join(args.work, "nb%d" % n_b)
+def run_one(args, n_b, seed):
+    work = os.path.join(args.work, "nb%d" % n_b if seed == 1 else "nb%d_seed%d" % (n_b, seed))
     name = "paper_nb%d" % n_b
-    os.makedirs(work, exist_ok=True)
     done = os.path.join(work, "done.txt")
     if not os.path.exists(done):
         if args.no_run:
-            print("nb%d: not finished (--no-run), left out" % n_b)
+            print("%s: not finished (--no-run), left out" % work)
             return None
+        os.makedirs(work, exist_ok=True)
         sh([args.granmix, "lammps-deck", args.config, "--out", work, "--name", name, "--n-b", str(n_b),
-            "--seed", str(args.seed)])
+            "--seed", str(seed)])
         t0 = time.time()
         env_cmd = mpirun_prefix(args.np) + [args.lmp, "-nocite", "-in", "in." + name, "-log", "log.lammps",
                                             "-screen", "none"]
@@ -127,7 +129,7 @@ def run_one(args, n_b):
                        .strip().splitlines()[-1])
         g1, g2 = ref.get((1, tag)), ref.get((2, tag))
         row = {"N_B": n_b, "size_ratio": "%.4f" % a.get("size_ratio", float("nan")) if "size_ratio" in a else "",
-               "nu": tag, "seed": args.seed,
+               "nu": tag, "seed": seed,
                "nu_c_lammps": "%.4f" % nu_c, "C_star_lammps": "%.4f" % a["C_star"], "K_lammps": "%.4f" % pr["K"],
                "K_granmix_on_lammps_state": "%.4f" % m["K_perturbation"],
                "p_n_lammps": "%.5f" % pr["p_n"], "lammps_np": nprocs, "lammps_wall_s": wall,
@@ -137,7 +139,7 @@ def run_one(args, n_b):
             v2 = float(g2[col]) if g2 else float("nan")
             row[key + "_granmix_s1"] = "%.4f" % v1
             row[key + "_granmix_s2"] = "%.4f" % v2
-        row["granmix_wall_s"] = granmix_wall(n_b, args.seed)
+        row["granmix_wall_s"] = granmix_wall(n_b, seed)
         rows.append(row)
     add_scatter(rows)
     return rows
@@ -154,17 +156,17 @@ def granmix_wall(n_b, seed):
 def add_scatter(rows):
     """The seed scatter of a mixture: the largest relative difference between granmix's two
     seeds over its states (as docs/validation.md quotes it); the LAMMPS run is within it when
-    its relative difference to granmix's seed 1 (the same gas) is not larger."""
+    its relative difference to granmix's run of the same seed (the same gas) is not larger."""
     for key in ("C_star", "K"):
         rel_seed = [abs(float(r[key + "_granmix_s2"]) / float(r[key + "_granmix_s1"]) - 1) for r in rows]
         scatter = max(rel_seed) if rel_seed else float("nan")
         for r in rows:
-            d = float(r[key + "_lammps"]) / float(r[key + "_granmix_s1"]) - 1
+            d = float(r[key + "_lammps"]) / float(r[key + "_granmix_s%d" % r["seed"]]) - 1
             r[key + "_rel_diff"] = "%.4f" % d
             r[key + "_seed_scatter"] = "%.4f" % scatter
             r[key + "_within"] = "yes" if abs(d) <= scatter else "no"
     for r in rows:
-        d = float(r["nu_c_lammps"]) - float(r["nu_c_granmix_s1"])
+        d = float(r["nu_c_lammps"]) - float(r["nu_c_granmix_s%d" % r["seed"]])
         r["nu_c_diff"] = "%.4f" % d
         r["nu_c_within_0.003"] = "yes" if abs(d) <= 0.003 else "no"
 
@@ -175,7 +177,8 @@ def main():
     ap.add_argument("--work", default=os.path.join(ROOT, "runs", "lammps_deck"))
     ap.add_argument("--config", default=os.path.join(ROOT, "examples", "paper.toml"))
     ap.add_argument("--n-b", type=int, nargs="+", default=[50, 1500])
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1], choices=[1, 2],
+                    help="seeds of granmix's committed runs (1 and 2 up to N_B = 4000)")
     ap.add_argument("--np", type=int, default=2)
     ap.add_argument("--lmp", default="lmp")
     ap.add_argument("--table", default=os.path.join(ROOT, "docs", "data", "lammps_deck", "compare.csv"))
@@ -188,9 +191,10 @@ def main():
         sys.exit("%s not found (Debian package lammps; scripts/setup with GRANMIX_WITH_LAMMPS=1)" % args.lmp)
     rows = []
     for n_b in args.n_b:
-        r = run_one(args, n_b)
-        if r:
-            rows += r
+        for seed in args.seeds:
+            r = run_one(args, n_b, seed)
+            if r:
+                rows += r
     if not rows:
         sys.exit("no finished run to compare")
     cols = ["N_B", "nu", "seed", "nu_c_lammps", "nu_c_granmix_s1", "nu_c_granmix_s2", "nu_c_diff", "nu_c_within_0.003",
@@ -202,7 +206,7 @@ def main():
     with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
-        for r in sorted(rows, key=lambda r: (r["N_B"], -float(r["nu"]))):
+        for r in sorted(rows, key=lambda r: (r["N_B"], r["seed"], -float(r["nu"]))):
             w.writerow(r)
     os.replace(tmp, args.table)
     print(open(args.table).read())
