@@ -15,8 +15,9 @@
 // relaxation there, loading to nu_max and unloading at strain_rate_tc with a capture at every
 // stop, unloading on below nu_0 until p_n falls under the jamming threshold (as run.cpp), then
 // for each capture: FIRE to max |F_i| < relax_force_tol <|f_c|>, write_data, the perturbation
-// nu -> nu + dnu, FIRE again, K = (2 r_A / k) nu (P_1 - P_0) / dnu (paper Eq. for K; the same
-// reduction as bulk_modulus.cpp's).
+// nu -> nu + dnu, FIRE again, K = (2 r_A / k) nu (P_1 - P_0) / dnu (the paper's perturbation
+// K, reduced as in bulk_modulus.cpp). The integrators differ: LAMMPS' nve/sphere gives the
+// dashpot the half-step velocity, granmix a predicted one (docs/design.md, "Choices").
 #include "granmix/lammps_deck.hpp"
 
 #include <algorithm>
