@@ -18,6 +18,9 @@ inline bool is_optional_skip(std::string_view message) {
 
 // `reason` must be a string literal stating why the test may not run (more may be streamed
 // after the macro).
-#define GRANMIX_OPTIONAL_SKIP(reason)                                                        \
-  static_assert(sizeof(reason) > 8, "GRANMIX_OPTIONAL_SKIP needs a reason (a string literal)"); \
-  GTEST_SKIP() << ::granmix::testing::kOptionalSkipTag << reason
+// One statement (safe under an `if` without braces); a reason shorter than 8 characters (or
+// not a string literal) is a compile error: char[-1].
+#define GRANMIX_OPTIONAL_SKIP(reason)                                                              \
+  GTEST_SKIP() << (static_cast<void>(sizeof(char[sizeof(reason) > 8 ? 1 : -1])),                   \
+                   ::granmix::testing::kOptionalSkipTag)                                           \
+               << reason
