@@ -3,10 +3,13 @@
 
   fuzz_lammps_data/  small LAMMPS data files (atom_style sphere): plain, with velocities and
                      comments, an offset box, one atom
-  fuzz_snapshot/     small snapshots: as granmix writes them now (fixed-length strings, from
+  fuzz_snapshot/     small snapshots: as granmix writes them now (format version 2, H5MD, from
                      `granmix import-lammps` of the data files above), in the old form
-                     (variable-length strings, as granmix wrote before and h5py writes by
-                     default), and with chunked + deflate storage and float32 / int64 types
+                     (version 1, variable-length strings, as granmix wrote before and h5py
+                     writes by default), and with chunked + deflate storage and float32 / int64
+                     types in both layouts (h5md_chunked_gzip.h5 as another H5MD writer might
+                     store it). v1_granmix_*.h5 are what granmix's version-1 writer wrote for the
+                     same data files: kept, not regenerated (this script cannot write them)
 
 Usage: fuzz/make_corpus.py GRANMIX_EXE   (needs python3-h5py and numpy)
 The output is deterministic apart from HDF5's own bytes; rerun after a format change.
@@ -102,6 +105,46 @@ def old_style(path, chunked=False):
         s.attrs["stage"] = "relaxed"
 
 
+def h5md_style(path):
+    """A version-2 (H5MD) snapshot as h5py writes it: chunked + deflate, float32 / int64,
+    variable-length strings."""
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "granmix-snapshot"
+        f.attrs["version"] = np.int64(2)
+        h = f.create_group("h5md")
+        h.attrs["version"] = np.array([1, 1], dtype=np.int32)
+        h.create_group("author").attrs["name"] = "someone"
+        c = h.create_group("creator")
+        c.attrs["name"] = "h5py"
+        c.attrs["version"] = h5py.__version__
+        g = f.create_group("particles/trajectory")
+        kw = dict(chunks=True, compression="gzip", shuffle=True)
+        b = g.create_group("box")
+        b.attrs["dimension"] = 3
+        b.attrs["boundary"] = ["periodic"] * 3
+        e = b.create_group("edges")
+        e.create_dataset("value", data=np.diag([1e-2, 1.1e-2, 1.2e-2])[None].astype(np.float32), **kw)
+        p = g.create_group("position")
+        pos = np.array([[[1e-3, 1e-3, 1e-3], [5e-3, 5e-3, 5e-3], [8e-3, 2e-3, 9e-3]]])
+        p.create_dataset("value", data=pos.astype(np.float32), **kw).attrs["unit"] = "m"
+        p.create_dataset("step", data=np.array([12], dtype=np.int64), **kw)
+        p.create_dataset("time", data=np.array([0.5]), **kw).attrs["unit"] = "s"
+        e["step"] = p["step"]
+        e["time"] = p["time"]
+        v = g.create_group("velocity")
+        v.create_dataset("value", data=np.zeros((1, 3, 3)), **kw)
+        v["step"] = p["step"]
+        v["time"] = p["time"]
+        g.create_dataset("radius", data=np.array([1e-3, 1e-3, 5e-4]), **kw).attrs["unit"] = "m"
+        g.create_dataset("species", data=np.array([0, 0, 1], dtype=np.int64), **kw)
+        g.create_dataset("id", data=np.arange(3, dtype=np.int64), **kw)
+        m = f.create_group("granmix/material")
+        for k, val in dict(density=2500.0, stiffness=5e8, viscosity=0.0, background_viscosity=0.0).items():
+            m.attrs[k] = val
+        m.attrs["law"] = "linear"
+        f.create_group("granmix/state").attrs["stage"] = "relaxed"
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -119,6 +162,7 @@ def main():
                        stdout=subprocess.DEVNULL)
     old_style(os.path.join(SNAP, "old_vlen_strings.h5"))
     old_style(os.path.join(SNAP, "old_chunked_gzip.h5"), chunked=True)
+    h5md_style(os.path.join(SNAP, "h5md_chunked_gzip.h5"))
 
 
 if __name__ == "__main__":

@@ -268,13 +268,24 @@ def read_snapshot(path):
     """position (N,3), radius (N), species (N), box lengths (3) and /state attrs of a snapshot."""
     import h5py
     with h5py.File(path, "r") as f:
-        pos = np.asarray(f["particles/position"][...], dtype=float)
-        rad = np.asarray(f["particles/radius"][...], dtype=float)
-        sp = np.asarray(f["particles/species"][...], dtype=int)
-        L = np.asarray(f["box"].attrs["lengths"], dtype=float)
         attrs = {}
-        if "state" in f:
-            for k, v in f["state"].attrs.items():
+        if "h5md" in f:  # format version 2 (docs/format.md): frame 0 of the H5MD particle group
+            g = f["particles/trajectory"]
+            pos = np.asarray(g["position/value"][0], dtype=float)
+            rad = np.asarray(g["radius"][...], dtype=float)
+            sp = np.asarray(g["species"][...], dtype=int)
+            L = np.diag(np.asarray(g["box/edges/value"][0], dtype=float)).copy()
+            attrs["time"] = float(g["position/time"][0])
+            attrs["step"] = int(g["position/step"][0])
+            state = f["granmix/state"] if "granmix/state" in f else None
+        else:  # version 1
+            pos = np.asarray(f["particles/position"][...], dtype=float)
+            rad = np.asarray(f["particles/radius"][...], dtype=float)
+            sp = np.asarray(f["particles/species"][...], dtype=int)
+            L = np.asarray(f["box"].attrs["lengths"], dtype=float)
+            state = f["state"] if "state" in f else None
+        if state is not None:
+            for k, v in state.attrs.items():
                 attrs[k] = v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v)
     return {"position": np.mod(pos, L), "radius": rad, "species": sp, "box": L, "attrs": attrs}
 

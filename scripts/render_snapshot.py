@@ -28,10 +28,17 @@ import numpy as np
 def load(path):
     import h5py
     with h5py.File(path, "r") as f:
-        pos = np.asarray(f["particles/position"][...], dtype=float)
-        rad = np.asarray(f["particles/radius"][...], dtype=float)
-        sp = np.asarray(f["particles/species"][...], dtype=int)
-        L = np.asarray(f["box"].attrs["lengths"], dtype=float)
+        if "h5md" in f:  # format version 2 (docs/format.md): frame 0 of the H5MD particle group
+            g = f["particles/trajectory"]
+            pos = np.asarray(g["position/value"][0], dtype=float)
+            rad = np.asarray(g["radius"][...], dtype=float)
+            sp = np.asarray(g["species"][...], dtype=int)
+            L = np.diag(np.asarray(g["box/edges/value"][0], dtype=float)).copy()
+        else:  # version 1
+            pos = np.asarray(f["particles/position"][...], dtype=float)
+            rad = np.asarray(f["particles/radius"][...], dtype=float)
+            sp = np.asarray(f["particles/species"][...], dtype=int)
+            L = np.asarray(f["box"].attrs["lengths"], dtype=float)
     return {"position": np.mod(pos, L), "radius": rad, "species": sp, "box": L}
 
 

@@ -68,6 +68,18 @@ if(TARGET granmix_sundials)
   granmix_test(equilibrium granmix_sundials)
 endif()
 
+# Snapshots and trajectories read by MDAnalysis' H5MD reader, and their XDMF by ParaView
+# (pvbatch; skipped, exit 77, where ParaView's Python modules are not installed).
+find_program(GRANMIX_SYS_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(GRANMIX_SYS_PYTHON3)
+  add_test(NAME h5md_mdanalysis COMMAND ${GRANMIX_SYS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_h5md_mdanalysis.py
+                                        $<TARGET_FILE:granmix>)
+  set_tests_properties(h5md_mdanalysis PROPERTIES TIMEOUT 300)
+  add_test(NAME xdmf_paraview COMMAND ${GRANMIX_SYS_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_xdmf_paraview.py
+                                      $<TARGET_FILE:granmix>)
+  set_tests_properties(xdmf_paraview PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
+
 # The notebooks (notebooks/0*.ipynb) executed headless on the shipped sweep (notebooks/data);
 # left out where Jupyter is not installed (scripts/setup installs it).
 find_program(GRANMIX_JUPYTER_NBCONVERT jupyter-nbconvert)

@@ -24,42 +24,14 @@
 #include "granmix/snapshot_hdf5.hpp"
 #include "granmix/atomic_file.hpp"
 #include "granmix/snapshot.hpp"
+#include "hdf5_common.hpp"
 
 namespace granmix {
 namespace {
 
-struct H5Id {  // closes any HDF5 identifier
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  H5Id(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-  ~H5Id() { if (id >= 0 && close) close(id); }
-  operator hid_t() const { return id; }
-  bool ok() const { return id >= 0; }
-  /// Closes now and reports whether the close succeeded (a failed close must not go unseen).
-  bool release() {
-    const hid_t i = id;
-    id = -1;
-    return i < 0 || !close || close(i) >= 0;
-  }
-};
-
-// libhdf5 prints its error stack to stderr by default; errors are turned into exceptions here.
-void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
-// The innermost description on libhdf5's error stack, e.g. "addr overflow", or "".
-std::string hdf5_reason() {
-  std::string desc;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD,
-           [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
-             if (n == 0 && e && e->desc) *static_cast<std::string*>(out) = e->desc;
-             return 0;
-           },
-           &desc);
-  H5Eclear2(H5E_DEFAULT);
-  return desc.empty() ? desc : " (HDF5: " + desc + ")";
-}
+using H5Id = h5::Id;
+void quiet_hdf5() { h5::quiet(); }
+std::string hdf5_reason() { return h5::reason(); }
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::runtime_error("snapshot " + path + ": " + what);
@@ -479,12 +451,21 @@ bool inflates_to(const std::vector<unsigned char>& raw, std::size_t expect) {
   return rc == Z_STREAM_END && got == expect;
 }
 
-// Reads a numeric dataset of shape (rows) or (rows, cols). `expect_rows` (when set) is the
+// The entry of a dataset shape that is the particle count N (any value); the others are fixed.
+constexpr long long kN = -1;
+
+// Reads a numeric dataset of shape `shape` (at most 3 dimensions, at most one of them kN, whose
+// size is returned in `rows`; 1 when none is). `expect_rows` (when `count_of` is set) is the
 // particle count of a dataset read before: a different count is refused before anything is
 // allocated. The allocation is bounded by what the file can hold.
 template <class T>
-std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid_t memtype, int rank, hsize_t cols,
-                            std::size_t& rows, const std::string* count_of = nullptr, std::size_t expect_rows = 0) {
+std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid_t memtype,
+                            const std::vector<long long>& shape, std::size_t& rows,
+                            const std::string* count_of = nullptr, std::size_t expect_rows = 0) {
+  const int rank = static_cast<int>(shape.size());
+  int n_at = -1;
+  for (int k = 0; k < rank; ++k)
+    if (shape[k] == kN) n_at = k;
   const std::string& path = src.path;
   if (H5Lexists(file, name, H5P_DEFAULT) <= 0) fail_h5(path, std::string("missing field ") + name);
   check_link_target(src, file, name, name);
@@ -495,26 +476,31 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
   H5Id dcpl(H5Dget_create_plist(d), H5Pclose);
   if (!t.ok() || !sp.ok() || !dcpl.ok()) fail_h5(path, std::string("cannot read the layout of field ") + name);
   if (!plain_number_type(t)) fail(path, std::string("field ") + name + " is not a number array");
-  const std::string shape = rank == 2 ? "(N," + std::to_string(cols) + ")" : std::string("(N)");
+  std::string shape_text = "(";
+  for (int k = 0; k < rank; ++k) shape_text += (k ? "," : "") + (shape[k] == kN ? std::string("N") : std::to_string(shape[k]));
+  shape_text += ")";
   if (H5Sget_simple_extent_type(sp) != H5S_SIMPLE || H5Sget_simple_extent_ndims(sp) != rank)
-    fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape + ")");
-  hsize_t dims[2] = {0, 0};
+    fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape_text + ")");
+  hsize_t dims[3] = {0, 0, 0};
   if (H5Sget_simple_extent_dims(sp, dims, nullptr) != rank) fail_h5(path, std::string("cannot read the shape of field ") + name);
-  if (rank == 2 && dims[1] != cols)
-    fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape + ")");
-  if (count_of && dims[0] != expect_rows)
-    fail(path, std::string(name) + " has " + std::to_string(dims[0]) + (rank == 2 ? " rows, " : " entries, ") + *count_of +
+  for (int k = 0; k < rank; ++k)
+    if (shape[k] != kN && dims[k] != static_cast<hsize_t>(shape[k]))
+      fail(path, std::string("field ") + name + " has the wrong shape (expected " + shape_text + ")");
+  const hsize_t count = n_at >= 0 ? dims[n_at] : 1;
+  if (count_of && count != expect_rows)
+    fail(path, std::string(name) + " has " + std::to_string(count) + (rank >= 2 ? " rows, " : " entries, ") + *count_of +
                    " " + std::to_string(expect_rows));
   // Bound the allocation by the file's real size: uncompressed data must be stored in the
   // file; filtered (compressed) data cannot expand more than deflate can (about 1032:1).
   const std::size_t fsize = H5Tget_size(t);
-  const long double elems = static_cast<long double>(dims[0]) * (rank == 2 ? cols : 1);
+  long double elems = 1;
+  for (int k = 0; k < rank; ++k) elems *= static_cast<long double>(dims[k]);
   const int nfilters = H5Pget_nfilters(dcpl);
   if (nfilters < 0) fail_h5(path, std::string("cannot read the storage of field ") + name);
   const long double limit = static_cast<long double>(src.file_size) * (nfilters > 0 ? 1100.0L : 1.0L);
   if (elems * fsize > limit)
-    fail(path, std::string("field ") + name + " declares " + std::to_string(dims[0]) +
-                   " rows, more than the file (" + std::to_string(src.file_size) + " bytes) can hold");
+    fail(path, std::string("field ") + name + " declares " + std::to_string(count) +
+                   (rank >= 2 ? " rows" : " entries") + ", more than the file (" + std::to_string(src.file_size) + " bytes) can hold");
   // Unfiltered contiguous and compact data must be stored whole, inside the file (libhdf5
   // 1.10 copies extent x element size bytes from the storage it finds).
   const H5D_layout_t layout = H5Pget_layout(dcpl);
@@ -530,8 +516,8 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
       fail(path, std::string("field ") + name + " has storage that does not match its shape (corrupted file)");
   }
   if (layout == H5D_CHUNKED) {
-    hsize_t chunk[2] = {0, 0};
-    if (H5Pget_chunk(dcpl, 2, chunk) != rank) fail_h5(path, std::string("cannot read the chunks of field ") + name);
+    hsize_t chunk[3] = {0, 0, 0};
+    if (H5Pget_chunk(dcpl, 3, chunk) != rank) fail_h5(path, std::string("cannot read the chunks of field ") + name);
     long double celems = 1;
     for (int k = 0; k < rank; ++k) celems *= chunk[k];
     if (celems * fsize > std::max<long double>(limit, 1 << 20))
@@ -545,7 +531,7 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
     const int deflate = nfilters > 0 ? supported_filters(path, dcpl, nfilters, name) : -1;
     std::vector<unsigned char> raw;
     for (hsize_t c = 0; c < nchunks; ++c) {
-      hsize_t coords[2] = {0, 0}, size = 0;
+      hsize_t coords[3] = {0, 0, 0}, size = 0;
       unsigned mask = 0;
       haddr_t addr = HADDR_UNDEF;
       if (H5Dget_chunk_info(d, sp, c, coords, &mask, &addr, &size) < 0)
@@ -567,8 +553,8 @@ std::vector<T> read_dataset(const Source& src, hid_t file, const char* name, hid
       }
     }
   }
-  rows = dims[0];
-  std::vector<T> v(rows * (rank == 2 ? cols : 1));
+  rows = static_cast<std::size_t>(count);
+  std::vector<T> v(static_cast<std::size_t>(elems));
   if (!v.empty() && H5Dread(d, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     fail_h5(path, std::string("cannot read field ") + name + " as a number array");
   return v;
@@ -585,6 +571,147 @@ std::vector<Vec3> to_vec3(const std::vector<double>& a) {
 std::string image_name(const std::string& path) {
   static std::atomic<unsigned long> counter{0};
   return "granmix-image-" + std::to_string(++counter) + ":" + path;
+}
+
+// The groups on the way to `full` (e.g. "/particles/trajectory/position" for
+// ".../position/value"), each checked before libhdf5 loads its header, then `full` itself.
+void check_path(const Source& src, hid_t f, const std::string& full) {
+  for (std::size_t at = full.find('/', 1); ; at = full.find('/', at + 1)) {
+    const std::string prefix = full.substr(0, at);
+    if (H5Lexists(f, prefix.c_str(), H5P_DEFAULT) <= 0) fail_h5(src.path, "missing field " + prefix);
+    check_link_target(src, f, prefix.c_str(), prefix);
+    if (at == std::string::npos) break;
+  }
+}
+
+// The material attributes of `group` (v1: /material, v2: /granmix/material).
+void read_material(const Source& src, hid_t f, const char* group, Material& m) {
+  const std::string path = src.path;
+  check_link_target(src, f, group, group);
+  H5Id g(H5Oopen(f, group, H5P_DEFAULT), H5Oclose);
+  if (!g.ok()) fail_h5(path, std::string("cannot open ") + group);
+  auto get = [&](const char* a, double& dst) {
+    if (has_attr(g, a)) dst = read_double_attr(src, g, a, std::string(group) + " " + a, 1)[0];
+  };
+  get("density", m.density);
+  get("stiffness", m.stiffness);
+  get("viscosity", m.viscosity);
+  get("background_viscosity", m.background_viscosity);
+  // the contact law (absent in files written before laws were recorded: the linear law)
+  if (has_attr(g, "law")) m.law = read_string_attr(src, g, "law", std::string(group) + " law");
+  get("hertz_stiffness", m.hertz_stiffness);
+  get("hertz_restitution", m.hertz_restitution);
+  get("hertz_max_overlap", m.hertz_max_overlap);
+}
+
+// A step count stored as any number, in range of int64.
+std::int64_t to_step(const std::string& path, double st, const std::string& field) {
+  if (!(std::fabs(st) < 9.2e18)) fail(path, field + " is out of range");
+  return static_cast<std::int64_t>(st);
+}
+
+// Format version 1: /box lengths, /particles/{position,radius,species,velocity}, /material,
+// /state.
+void read_v1(const Source& src, hid_t f, Snapshot& s) {
+  const std::string& path = src.path;
+  if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /box");
+  check_link_target(src, f, "box", "/box");
+  {
+    H5Id g(H5Oopen(f, "box", H5P_DEFAULT), H5Oclose);
+    if (!g.ok()) fail_h5(path, "cannot open /box");
+    if (!has_attr(g, "lengths")) fail_h5(path, "missing field /box attribute lengths");
+    H5Id a(H5Aopen(g, "lengths", H5P_DEFAULT), H5Aclose);
+    H5Id sp(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
+    if (!sp.ok()) fail_h5(path, "cannot open /box lengths");
+    if (H5Sget_simple_extent_npoints(sp) != 3) fail(path, "/box lengths must have 3 entries");
+    const auto L = read_double_attr(src, g, "lengths", "/box lengths", 3);
+    for (double v : L)
+      if (!(v > 0) || !std::isfinite(v)) fail(path, "/box lengths must be finite and > 0");
+    s.box = Box({L[0], L[1], L[2]});
+  }
+  if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /particles");
+  check_link_target(src, f, "particles", "/particles");
+  std::size_t n = 0, nr = 0, ns = 0, nv = 0;
+  const std::string pos_name = "/particles/position";
+  s.position = to_vec3(read_dataset<double>(src, f, "/particles/position", H5T_NATIVE_DOUBLE, {kN, 3}, n));
+  s.radius = read_dataset<double>(src, f, "/particles/radius", H5T_NATIVE_DOUBLE, {kN}, nr, &pos_name, n);
+  s.species = read_dataset<std::int32_t>(src, f, "/particles/species", H5T_NATIVE_INT32, {kN}, ns, &pos_name, n);
+  if (H5Lexists(f, "/particles/velocity", H5P_DEFAULT) > 0)
+    s.velocity = to_vec3(read_dataset<double>(src, f, "/particles/velocity", H5T_NATIVE_DOUBLE, {kN, 3}, nv, &pos_name, n));
+  H5Eclear2(H5E_DEFAULT);
+  if (H5Lexists(f, "material", H5P_DEFAULT) > 0) read_material(src, f, "/material", s.material);
+  if (H5Lexists(f, "state", H5P_DEFAULT) > 0) {
+    check_link_target(src, f, "state", "/state");
+    H5Id g(H5Oopen(f, "state", H5P_DEFAULT), H5Oclose);
+    if (!g.ok()) fail_h5(path, "cannot open /state");
+    if (has_attr(g, "time")) s.time = read_double_attr(src, g, "time", "/state time", 1)[0];
+    if (has_attr(g, "step"))
+      s.step = to_step(path, read_double_attr(src, g, "step", "/state step", 1)[0], "attribute /state step");
+    if (has_attr(g, "stage")) s.stage = read_string_attr(src, g, "stage", "/state stage");
+  }
+}
+
+// Format version 2 (H5MD 1.1, docs/format.md): one frame of the particle group
+// /particles/trajectory, granmix's own data under /granmix.
+void read_v2(const Source& src, hid_t f, Snapshot& s) {
+  const std::string& path = src.path;
+  const std::string P = "/particles/trajectory";
+  if (H5Lexists(f, "h5md", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /h5md (not an H5MD file)");
+  check_link_target(src, f, "h5md", "/h5md");
+  // the box: one frame of the 3 x 3 edge matrix, diagonal (an orthorhombic box)
+  const std::string edges = P + "/box/edges/value";
+  check_path(src, f, edges);
+  std::size_t one = 0;
+  const auto E = read_dataset<double>(src, f, edges.c_str(), H5T_NATIVE_DOUBLE, {1, 3, 3}, one);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double v = E[3 * i + j];
+      if (i == j ? !(v > 0) || !std::isfinite(v) : v != 0.0)
+        fail(path, edges + " must be a diagonal matrix with finite edges > 0 (an orthorhombic box)");
+    }
+  s.box = Box({E[0], E[4], E[8]});
+  std::size_t n = 0, nr = 0, ns = 0, ni = 0, nv = 0;
+  const std::string pos = P + "/position/value";
+  check_path(src, f, pos);
+  s.position = to_vec3(read_dataset<double>(src, f, pos.c_str(), H5T_NATIVE_DOUBLE, {1, kN, 3}, n));
+  for (const char* what : {"step", "time"}) {
+    const std::string name = P + "/position/" + what;
+    check_path(src, f, name);
+    const auto v = read_dataset<double>(src, f, name.c_str(), H5T_NATIVE_DOUBLE, {1}, one);
+    if (what[0] == 's') s.step = to_step(path, v[0], "field " + name);
+    else s.time = v[0];
+  }
+  const std::string rad = P + "/radius", spc = P + "/species", ids = P + "/id", vel = P + "/velocity/value";
+  check_path(src, f, rad);
+  s.radius = read_dataset<double>(src, f, rad.c_str(), H5T_NATIVE_DOUBLE, {kN}, nr, &pos, n);
+  check_path(src, f, spc);
+  s.species = read_dataset<std::int32_t>(src, f, spc.c_str(), H5T_NATIVE_INT32, {kN}, ns, &pos, n);
+  if (H5Lexists(f, ids.c_str(), H5P_DEFAULT) > 0) {
+    check_path(src, f, ids);
+    const auto id = read_dataset<long long>(src, f, ids.c_str(), H5T_NATIVE_LLONG, {kN}, ni, &pos, n);
+    for (std::size_t i = 0; i < id.size(); ++i)
+      if (id[i] != static_cast<long long>(i))
+        fail(path, ids + " must be 0 ... N-1 (particles stored in input order), entry " + std::to_string(i) + " is " +
+                       std::to_string(id[i]));
+  }
+  H5Eclear2(H5E_DEFAULT);
+  if (H5Lexists(f, (P + "/velocity").c_str(), H5P_DEFAULT) > 0) {
+    check_path(src, f, vel);
+    s.velocity = to_vec3(read_dataset<double>(src, f, vel.c_str(), H5T_NATIVE_DOUBLE, {1, kN, 3}, nv, &pos, n));
+  }
+  H5Eclear2(H5E_DEFAULT);
+  if (H5Lexists(f, "granmix", H5P_DEFAULT) > 0) {
+    check_link_target(src, f, "granmix", "/granmix");
+    if (H5Lexists(f, "/granmix/material", H5P_DEFAULT) > 0) read_material(src, f, "/granmix/material", s.material);
+    H5Eclear2(H5E_DEFAULT);
+    if (H5Lexists(f, "/granmix/state", H5P_DEFAULT) > 0) {
+      check_link_target(src, f, "/granmix/state", "/granmix/state");
+      H5Id g(H5Oopen(f, "/granmix/state", H5P_DEFAULT), H5Oclose);
+      if (!g.ok()) fail_h5(path, "cannot open /granmix/state");
+      if (has_attr(g, "stage")) s.stage = read_string_attr(src, g, "stage", "/granmix/state stage");
+    }
+  }
+  H5Eclear2(H5E_DEFAULT);
 }
 
 }  // namespace
@@ -613,63 +740,12 @@ Snapshot read_snapshot_image(const void* data, std::size_t size, const std::stri
   if (fmt != "granmix-snapshot") fail(path, "attribute /format is \"" + fmt + "\", expected \"granmix-snapshot\"");
   if (!has_attr(f, "version")) fail_h5(path, "missing attribute /version");
   const auto ver = read_double_attr(src, f, "version", "/version", 1);
-  if (ver[0] != 1.0) fail(path, "attribute /version is " + std::to_string(ver[0]) + ", this reader knows version 1");
+  if (ver[0] != 1.0 && ver[0] != 2.0)
+    fail(path, "attribute /version is " + std::to_string(ver[0]) + ", this reader knows versions 1 and 2");
 
   Snapshot s;
-  if (H5Lexists(f, "box", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /box");
-  check_link_target(src, f, "box", "/box");
-  {
-    H5Id g(H5Oopen(f, "box", H5P_DEFAULT), H5Oclose);
-    if (!g.ok()) fail_h5(path, "cannot open /box");
-    if (!has_attr(g, "lengths")) fail_h5(path, "missing field /box attribute lengths");
-    H5Id a(H5Aopen(g, "lengths", H5P_DEFAULT), H5Aclose);
-    H5Id sp(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
-    if (!sp.ok()) fail_h5(path, "cannot open /box lengths");
-    if (H5Sget_simple_extent_npoints(sp) != 3) fail(path, "/box lengths must have 3 entries");
-    const auto L = read_double_attr(src, g, "lengths", "/box lengths", 3);
-    for (double v : L)
-      if (!(v > 0) || !std::isfinite(v)) fail(path, "/box lengths must be finite and > 0");
-    s.box = Box({L[0], L[1], L[2]});
-  }
-  if (H5Lexists(f, "particles", H5P_DEFAULT) <= 0) fail_h5(path, "missing field /particles");
-  check_link_target(src, f, "particles", "/particles");
-  std::size_t n = 0, nr = 0, ns = 0, nv = 0;
-  const std::string pos_name = "/particles/position";
-  s.position = to_vec3(read_dataset<double>(src, f, "/particles/position", H5T_NATIVE_DOUBLE, 2, 3, n));
-  s.radius = read_dataset<double>(src, f, "/particles/radius", H5T_NATIVE_DOUBLE, 1, 1, nr, &pos_name, n);
-  s.species = read_dataset<std::int32_t>(src, f, "/particles/species", H5T_NATIVE_INT32, 1, 1, ns, &pos_name, n);
-  if (H5Lexists(f, "/particles/velocity", H5P_DEFAULT) > 0)
-    s.velocity = to_vec3(read_dataset<double>(src, f, "/particles/velocity", H5T_NATIVE_DOUBLE, 2, 3, nv, &pos_name, n));
-  H5Eclear2(H5E_DEFAULT);
-  if (H5Lexists(f, "material", H5P_DEFAULT) > 0) {
-    check_link_target(src, f, "material", "/material");
-    H5Id g(H5Oopen(f, "material", H5P_DEFAULT), H5Oclose);
-    if (!g.ok()) fail_h5(path, "cannot open /material");
-    auto get = [&](const char* a, double& dst) {
-      if (has_attr(g, a)) dst = read_double_attr(src, g, a, std::string("/material ") + a, 1)[0];
-    };
-    get("density", s.material.density);
-    get("stiffness", s.material.stiffness);
-    get("viscosity", s.material.viscosity);
-    get("background_viscosity", s.material.background_viscosity);
-    // the contact law (absent in files written before laws were recorded: the linear law)
-    if (has_attr(g, "law")) s.material.law = read_string_attr(src, g, "law", "/material law");
-    get("hertz_stiffness", s.material.hertz_stiffness);
-    get("hertz_restitution", s.material.hertz_restitution);
-    get("hertz_max_overlap", s.material.hertz_max_overlap);
-  }
-  if (H5Lexists(f, "state", H5P_DEFAULT) > 0) {
-    check_link_target(src, f, "state", "/state");
-    H5Id g(H5Oopen(f, "state", H5P_DEFAULT), H5Oclose);
-    if (!g.ok()) fail_h5(path, "cannot open /state");
-    if (has_attr(g, "time")) s.time = read_double_attr(src, g, "time", "/state time", 1)[0];
-    if (has_attr(g, "step")) {
-      const double st = read_double_attr(src, g, "step", "/state step", 1)[0];
-      if (!(std::fabs(st) < 9.2e18)) fail(path, "attribute /state step is out of range");
-      s.step = static_cast<std::int64_t>(st);
-    }
-    if (has_attr(g, "stage")) s.stage = read_string_attr(src, g, "stage", "/state stage");
-  }
+  if (ver[0] == 1.0) read_v1(src, f, s);
+  else read_v2(src, f, s);
   if (!f.release()) fail_h5(path, "cannot close");
   try {
     s.validate();
@@ -707,102 +783,85 @@ Snapshot read_snapshot(const std::string& path) {
   return read_snapshot_image(bytes.data(), bytes.size(), path);
 }
 
-namespace {
-// Each helper throws naming the object; every libhdf5 return is checked.
-[[noreturn]] void wfail(const std::string& path, const std::string& what) {
-  throw std::runtime_error("cannot write " + path + ": " + what + hdf5_reason());
-}
-void write_attr_double(const std::string& path, hid_t obj, const char* name, const double* v, hsize_t n) {
-  H5Id sp(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), H5Sclose);
-  H5Id a(sp.ok() ? H5Acreate2(obj, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
-  if (!a.ok() || H5Awrite(a, H5T_NATIVE_DOUBLE, v) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
-}
-void write_attr_int(const std::string& path, hid_t obj, const char* name, long long v) {
-  H5Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id a(sp.ok() ? H5Acreate2(obj, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
-  if (!a.ok() || H5Awrite(a, H5T_NATIVE_LLONG, &v) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
-}
-// Fixed-length, NUL-terminated, ASCII (older granmix builds read it too): readable without a
-// trip through the global heap (what corrupted variable-length strings crashed libhdf5 on);
-// h5py reads it as bytes.
-void write_attr_string(const std::string& path, hid_t obj, const char* name, const std::string& s) {
-  H5Id t(H5Tcopy(H5T_C_S1), H5Tclose);
-  if (!t.ok() || H5Tset_size(t, s.size() + 1) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 ||
-      H5Tset_cset(t, H5T_CSET_ASCII) < 0)
-    wfail(path, std::string("attribute ") + name);
-  H5Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id a(sp.ok() ? H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Aclose);
-  if (!a.ok() || H5Awrite(a, t, s.c_str()) < 0 || !a.release()) wfail(path, std::string("attribute ") + name);
-}
-void write_dataset(const std::string& path, hid_t file, const char* name, hid_t filetype, hid_t memtype,
-                   const void* data, hsize_t rows, hsize_t cols) {
-  const hsize_t dims[2] = {rows, cols};
-  H5Id sp(H5Screate_simple(cols ? 2 : 1, dims, nullptr), H5Sclose);
-  H5Id d(sp.ok() ? H5Dcreate2(file, name, filetype, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1, H5Dclose);
-  if (!d.ok() || (rows > 0 && H5Dwrite(d, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) || !d.release())
-    wfail(path, std::string("dataset ") + name);
-}
-void close_group(const std::string& path, H5Id& g, const char* name) {
-  if (!g.release()) wfail(path, std::string("group ") + name);
-}
-}  // namespace
-
 void write_snapshot(const std::string& path, const Snapshot& s) {
+  using namespace h5;
   s.validate();
-  quiet_hdf5();
+  quiet();
   // The file is built in memory (core driver, no backing store) and its image written out
   // through AtomicFile: every byte reaches the disk through one checked write path, fsync'ed
   // before the rename, and libhdf5 never holds a half-written file on disk.
   std::vector<unsigned char> image;
   {
-    H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     if (!fapl.ok() || H5Pset_fapl_core(fapl, 1 << 20, 0) < 0) wfail(path, "cannot set up the HDF5 writer");
-    H5Id f(H5Fcreate(image_name(path).c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
+    Id f(H5Fcreate(image_name(path).c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
     if (!f.ok()) wfail(path, "cannot create the HDF5 file");
-    write_attr_string(path, f, "format", "granmix-snapshot");
-    write_attr_int(path, f, "version", 1);
-    {
-      H5Id g(H5Gcreate2(f, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      if (!g.ok()) wfail(path, "group /box");
-      const Vec3 L = s.box.lengths();
-      const double l[3] = {L.x, L.y, L.z};
-      write_attr_double(path, g, "lengths", l, 3);
-      close_group(path, g, "/box");
-    }
-    {
-      H5Id g(H5Gcreate2(f, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      if (!g.ok()) wfail(path, "group /particles");
-      close_group(path, g, "/particles");
-    }
+    attr_string(path, f, "format", "granmix-snapshot");
+    attr_int(path, f, "version", 2);
+    write_h5md_group(path, f, 2);
     const hsize_t n = s.size();
-    write_dataset(path, f, "/particles/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.position.data(), n, 3);
-    write_dataset(path, f, "/particles/radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.radius.data(), n, 0);
-    write_dataset(path, f, "/particles/species", H5T_STD_I32LE, H5T_NATIVE_INT32, s.species.data(), n, 0);
-    if (!s.velocity.empty())
-      write_dataset(path, f, "/particles/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.velocity.data(), n, 3);
     {
-      H5Id g(H5Gcreate2(f, "material", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      if (!g.ok()) wfail(path, "group /material");
-      write_attr_double(path, g, "density", &s.material.density, 1);
-      write_attr_double(path, g, "stiffness", &s.material.stiffness, 1);
-      write_attr_double(path, g, "viscosity", &s.material.viscosity, 1);
-      write_attr_double(path, g, "background_viscosity", &s.material.background_viscosity, 1);
-      write_attr_string(path, g, "law", s.material.law);
-      if (s.material.law == "hertz") {
-        write_attr_double(path, g, "hertz_stiffness", &s.material.hertz_stiffness, 1);
-        write_attr_double(path, g, "hertz_restitution", &s.material.hertz_restitution, 1);
-        write_attr_double(path, g, "hertz_max_overlap", &s.material.hertz_max_overlap, 1);
+      Id particles(make_group(path, f, "particles"), H5Gclose);
+      Id g(make_group(path, particles, "trajectory"), H5Gclose);
+      write_particle_constants(path, g, s.radius, s.species);
+      // one frame: position (and velocity, box edges) as H5MD time-dependent elements whose
+      // step and time datasets are one pair, hard-linked into each element
+      {
+        Id e(make_group(path, g, "position"), H5Gclose);
+        dataset(path, e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.position.data(), {1, n, 3}, "m");
+        const long long step = s.step;
+        dataset(path, e, "step", H5T_STD_I64LE, H5T_NATIVE_LLONG, &step, {1});
+        dataset(path, e, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &s.time, {1}, "s");
+        close_group(path, e, "position");
       }
-      close_group(path, g, "/material");
+      auto link_clock = [&](hid_t element, const char* name) {
+        for (const char* what : {"step", "time"})
+          if (H5Lcreate_hard(g, (std::string("position/") + what).c_str(), element, what, H5P_DEFAULT, H5P_DEFAULT) < 0)
+            wfail(path, std::string("link ") + name + "/" + what);
+      };
+      if (!s.velocity.empty()) {
+        Id e(make_group(path, g, "velocity"), H5Gclose);
+        dataset(path, e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.velocity.data(), {1, n, 3}, "m s-1");
+        link_clock(e, "velocity");
+        close_group(path, e, "velocity");
+      }
+      {
+        Id b(H5Gopen2(g, "box", H5P_DEFAULT), H5Gclose);
+        if (!b.ok()) wfail(path, "group box");
+        Id e(make_group(path, b, "edges"), H5Gclose);
+        const Vec3 L = s.box.lengths();
+        const double m[9] = {L.x, 0, 0, 0, L.y, 0, 0, 0, L.z};
+        dataset(path, e, "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, m, {1, 3, 3}, "m");
+        link_clock(e, "box/edges");
+        close_group(path, e, "box/edges");
+        close_group(path, b, "box");
+      }
+      close_group(path, g, "/particles/trajectory");
+      close_group(path, particles, "/particles");
     }
     {
-      H5Id g(H5Gcreate2(f, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      if (!g.ok()) wfail(path, "group /state");
-      write_attr_double(path, g, "time", &s.time, 1);
-      write_attr_int(path, g, "step", s.step);
-      write_attr_string(path, g, "stage", s.stage);
-      for (const auto& [k, v] : s.attributes) write_attr_double(path, g, k.c_str(), &v, 1);
-      close_group(path, g, "/state");
+      Id gm(make_group(path, f, "granmix"), H5Gclose);
+      {
+        Id g(make_group(path, gm, "material"), H5Gclose);
+        attr_double(path, g, "density", &s.material.density, 1);
+        attr_double(path, g, "stiffness", &s.material.stiffness, 1);
+        attr_double(path, g, "viscosity", &s.material.viscosity, 1);
+        attr_double(path, g, "background_viscosity", &s.material.background_viscosity, 1);
+        attr_string(path, g, "law", s.material.law);
+        if (s.material.law == "hertz") {
+          attr_double(path, g, "hertz_stiffness", &s.material.hertz_stiffness, 1);
+          attr_double(path, g, "hertz_restitution", &s.material.hertz_restitution, 1);
+          attr_double(path, g, "hertz_max_overlap", &s.material.hertz_max_overlap, 1);
+        }
+        close_group(path, g, "/granmix/material");
+      }
+      {
+        Id g(make_group(path, gm, "state"), H5Gclose);
+        attr_string(path, g, "stage", s.stage);
+        for (const auto& [k, v] : s.attributes) attr_double(path, g, k.c_str(), &v, 1);
+        close_group(path, g, "/granmix/state");
+      }
+      close_group(path, gm, "/granmix");
     }
     if (H5Fflush(f, H5F_SCOPE_LOCAL) < 0) wfail(path, "cannot flush the HDF5 file");
     const ssize_t size = H5Fget_file_image(f, nullptr, 0);

@@ -48,45 +48,75 @@ std::string xdmf_path_for(const std::string& h5_path) {
   return p.string();
 }
 
+std::string xdmf_box_path_for(const std::string& h5_path) {
+  std::filesystem::path p(h5_path);
+  p.replace_extension();
+  return p.string() + "_box.xdmf";
+}
+
+namespace {
+
+// Frame 0 of a (1, N, 3) dataset of the snapshot (docs/format.md, version 2).
+void frame_item(std::ostringstream& o, const std::string& indent, const std::string& n, const std::string& file,
+                const char* dataset) {
+  o << indent << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"" << n << " 3\" Type=\"HyperSlab\">\n"
+    << indent << "  <DataItem Dimensions=\"3 3\" Format=\"XML\">0 0 0 1 1 1 1 " << n << " 3</DataItem>\n"
+    << indent << "  <DataItem Dimensions=\"1 " << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file
+    << ":" << dataset << "</DataItem>\n"
+    << indent << "</DataItem>\n";
+}
+
+std::string header() {
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+         "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+         "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
+         "  <Domain>\n";
+}
+
+}  // namespace
+
 std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
   const std::string f = xml_escape(h5_file);
   const std::string n = std::to_string(s.size());
   const Vec3 L = s.box.lengths();
   std::ostringstream o;
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-    << "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
-    << "  <Domain>\n"
-    << "    <Information Name=\"format\" Value=\"granmix-snapshot 1\"/>\n"
+  o << header() << "    <Information Name=\"format\" Value=\"granmix-snapshot 2\"/>\n"
     << "    <Information Name=\"box_lengths\" Value=\"" << num(L.x) << " " << num(L.y) << " " << num(L.z)
     << "\"/>\n"
     << "    <Information Name=\"stage\" Value=\"" << xml_escape(s.stage) << "\"/>\n"
     << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
     << "      <Time Value=\"" << num(s.time) << "\"/>\n"
     << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n";
-  // Explicit connectivity 0 ... N-1 (one vertex cell per particle): without it the XDMF 3
-  // library (ParaView's Xdmf3 reader) makes no cells, and only Point Gaussian would show them.
-  o << "        <DataItem Dimensions=\"" << n << " 1\" NumberType=\"Int\" Precision=\"" << (s.size() > 2147483647u ? 8 : 4)
-    << "\" Format=\"XML\">";
-  for (std::size_t i = 0; i < s.size(); ++i) o << (i % 20 == 0 ? "\n          " : " ") << i;
-  o << "\n        </DataItem>\n"
-    << "      </Topology>\n"
+  // Explicit connectivity 0 ... N-1 (one vertex cell per particle: the id dataset): without it
+  // the XDMF 3 library (ParaView's Xdmf3 reader) makes no cells, and only Point Gaussian would
+  // show them.
+  hdf_item(o, "        ", n, "Int", 8, f, "/particles/trajectory/id");
+  o << "      </Topology>\n"
     << "      <Geometry GeometryType=\"XYZ\">\n";
-  hdf_item(o, "        ", n + " 3", "Float", 8, f, "/particles/position");
+  frame_item(o, "        ", n, f, "/particles/trajectory/position/value");
   o << "      </Geometry>\n"
     << "      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n";
-  hdf_item(o, "        ", n, "Float", 8, f, "/particles/radius");
+  hdf_item(o, "        ", n, "Float", 8, f, "/particles/trajectory/radius");
   o << "      </Attribute>\n"
     << "      <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">\n";
-  hdf_item(o, "        ", n, "Int", 4, f, "/particles/species");
+  hdf_item(o, "        ", n, "Int", 4, f, "/particles/trajectory/species");
   o << "      </Attribute>\n";
   if (!s.velocity.empty()) {
     o << "      <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
-    hdf_item(o, "        ", n + " 3", "Float", 8, f, "/particles/velocity");
+    frame_item(o, "        ", n, f, "/particles/trajectory/velocity/value");
     o << "      </Attribute>\n";
   }
   o << "    </Grid>\n"
-    << "    <Grid Name=\"box\" GridType=\"Uniform\">\n"
+    << "  </Domain>\n"
+    << "</Xdmf>\n";
+  return o.str();
+}
+
+std::string xdmf_box_text(const Snapshot& s) {
+  const Vec3 L = s.box.lengths();
+  std::ostringstream o;
+  o << header() << "    <Grid Name=\"box\" GridType=\"Uniform\">\n"
+    << "      <Time Value=\"" << num(s.time) << "\"/>\n"
     << "      <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
     << "        <DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
     << "      </Topology>\n"
@@ -106,10 +136,16 @@ std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
 
 void write_xdmf(const std::string& h5_path, const Snapshot& s) {
   s.validate();
-  const std::string path = xdmf_path_for(h5_path);
   const std::string h5_name = std::filesystem::path(h5_path).filename().string();
-  const std::string text = xdmf_text(h5_name, s);
-  write_file_atomically(path, text);
+  const std::string particles = xdmf_path_for(h5_path);
+  write_file_atomically(particles, xdmf_text(h5_name, s));
+  try {
+    write_file_atomically(xdmf_box_path_for(h5_path), xdmf_box_text(s));
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(particles, ec);  // both files or neither
+    throw;
+  }
 }
 
 }  // namespace granmix

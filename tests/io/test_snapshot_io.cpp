@@ -331,7 +331,8 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"wrong_format", [](RawFile& f) { f.format = "lammps-dump"; }, "format"},
         Malformed{"wrong_format_fixed", [](RawFile& f) { f.format = "granmix-snapshot-x"; f.format_fixed_length = true; }, "format"},
         Malformed{"no_version", [](RawFile& f) { f.version_present = false; }, "version"},
-        Malformed{"version_2", [](RawFile& f) { f.version = 2; }, "version"},
+        Malformed{"version_3", [](RawFile& f) { f.version = 3; }, "version"},
+        Malformed{"version_2_layout_1", [](RawFile& f) { f.version = 2; }, "/h5md"},
         Malformed{"no_box", [](RawFile& f) { f.box_present = false; }, "/box"},
         Malformed{"box_two_lengths", [](RawFile& f) { f.lengths = {1e-2, 1e-2}; }, "/box"},
         Malformed{"box_zero_edge", [](RawFile& f) { f.lengths[1] = 0; }, "/box"},
@@ -505,20 +506,60 @@ TEST(SnapshotIO, WrittenFileFollowsTheContract) {
     H5Dclose(ds);
     return std::vector<hsize_t>(dims, dims + r);
   };
-  EXPECT_EQ(dims_of("/particles/position", H5T_FLOAT, 8), (std::vector<hsize_t>{2, 3}));
-  EXPECT_EQ(dims_of("/particles/radius", H5T_FLOAT, 8), (std::vector<hsize_t>{2}));
-  EXPECT_EQ(dims_of("/particles/species", H5T_INTEGER, 4), (std::vector<hsize_t>{2}));
-  EXPECT_EQ(dims_of("/particles/velocity", H5T_FLOAT, 8), (std::vector<hsize_t>{2, 3}));
+  const std::string P = "/particles/trajectory";
+  EXPECT_EQ(dims_of((P + "/position/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 2, 3}));
+  EXPECT_EQ(dims_of((P + "/position/step").c_str(), H5T_INTEGER, 8), (std::vector<hsize_t>{1}));
+  EXPECT_EQ(dims_of((P + "/position/time").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1}));
+  EXPECT_EQ(dims_of((P + "/box/edges/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 3, 3}));
+  EXPECT_EQ(dims_of((P + "/radius").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/species").c_str(), H5T_INTEGER, 4), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/id").c_str(), H5T_INTEGER, 8), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/velocity/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 2, 3}));
   EXPECT_GT(H5Aexists(f, "format"), 0);
   EXPECT_GT(H5Aexists(f, "version"), 0);
-  const hid_t box = H5Gopen2(f, "box", H5P_DEFAULT);
-  EXPECT_GT(H5Aexists(box, "lengths"), 0);
+  for (const char* g : {"/h5md", "/h5md/author", "/h5md/creator", "/h5md/modules/units", "/h5md/modules/granmix"})
+    EXPECT_GT(H5Lexists(f, g, H5P_DEFAULT), 0) << g;
+  const hid_t box = H5Gopen2(f, (P + "/box").c_str(), H5P_DEFAULT);
+  EXPECT_GT(H5Aexists(box, "dimension"), 0);
+  EXPECT_GT(H5Aexists(box, "boundary"), 0);
   H5Gclose(box);
-  const hid_t mat = H5Gopen2(f, "material", H5P_DEFAULT);
-  for (const char* a : {"density", "stiffness", "viscosity", "background_viscosity"}) EXPECT_GT(H5Aexists(mat, a), 0) << a;
+  // step and time are one pair of datasets, hard-linked into each time-dependent element
+  H5O_info_t a{}, b{}, c{};
+  H5Oget_info_by_name(f, (P + "/position/step").c_str(), &a, H5P_DEFAULT);
+  H5Oget_info_by_name(f, (P + "/box/edges/step").c_str(), &b, H5P_DEFAULT);
+  H5Oget_info_by_name(f, (P + "/velocity/step").c_str(), &c, H5P_DEFAULT);
+  EXPECT_EQ(a.addr, b.addr);
+  EXPECT_EQ(a.addr, c.addr);
+  const hid_t mat = H5Gopen2(f, "/granmix/material", H5P_DEFAULT);
+  for (const char* x : {"density", "stiffness", "viscosity", "background_viscosity", "law"}) EXPECT_GT(H5Aexists(mat, x), 0) << x;
   H5Gclose(mat);
-  const hid_t st = H5Gopen2(f, "state", H5P_DEFAULT);
-  for (const char* a : {"time", "step", "stage"}) EXPECT_GT(H5Aexists(st, a), 0) << a;
+  const hid_t st = H5Gopen2(f, "/granmix/state", H5P_DEFAULT);
+  EXPECT_GT(H5Aexists(st, "stage"), 0);
   H5Gclose(st);
   H5Fclose(f);
+}
+
+TEST(SnapshotIO, ReadsFormatVersion1) {
+  // a file of the version-1 layout as granmix wrote it (import-lammps of fuzz/make_corpus.py's
+  // velocities.data), committed: old snapshots keep reading
+  const Snapshot s = read_snapshot(std::string(GRANMIX_SOURCE_DIR) + "/tests/io/data/snapshot_v1.h5");
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.box.lengths().x, 0.01);
+  EXPECT_DOUBLE_EQ(s.position[0].y, 0.006);
+  EXPECT_DOUBLE_EQ(s.position[2].x, 0.009);
+  EXPECT_DOUBLE_EQ(s.radius[3], 0.0005);
+  EXPECT_EQ(s.species, (std::vector<std::int32_t>{0, 0, 1, 1}));
+  ASSERT_EQ(s.velocity.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.velocity[2].z, -0.3);
+  EXPECT_DOUBLE_EQ(s.material.viscosity, 1.0);
+  EXPECT_DOUBLE_EQ(s.material.background_viscosity, 0.1);
+  EXPECT_EQ(s.stage, "import-lammps");
+  // and written again, it is version 2 with the same content
+  TempDir d;
+  write_snapshot(d.file("v2.h5"), s);
+  const Snapshot back = read_snapshot(d.file("v2.h5"));
+  EXPECT_EQ(back.position[2].x, s.position[2].x);
+  EXPECT_EQ(back.velocity[2].z, s.velocity[2].z);
+  EXPECT_EQ(back.stage, s.stage);
+  EXPECT_EQ(back.material.background_viscosity, 0.1);
 }

@@ -152,6 +152,21 @@ void check_item(const std::vector<Element>& els, int parent, const std::string& 
   EXPECT_EQ(els[d].text, ref);
 }
 
+// A HyperSlab DataItem under `parent`: frame 0 of the (1, n, 3) dataset `ref`.
+void check_slab(const std::vector<Element>& els, int parent, const std::string& n, const std::string& ref) {
+  const int d = child(els, parent, "DataItem");
+  ASSERT_GE(d, 0);
+  EXPECT_EQ(els[d].attrs.at("ItemType"), "HyperSlab");
+  EXPECT_EQ(els[d].attrs.at("Dimensions"), n + " 3");
+  ASSERT_EQ(els[d].children.size(), 2u);
+  const Element& sel = els[els[d].children[0]];
+  EXPECT_EQ(sel.text, "0 0 0 1 1 1 1 " + n + " 3");  // start, stride, count
+  const Element& data = els[els[d].children[1]];
+  EXPECT_EQ(data.attrs.at("Dimensions"), "1 " + n + " 3");
+  EXPECT_EQ(data.attrs.at("Format"), "HDF");
+  EXPECT_EQ(data.text, ref);
+}
+
 }  // namespace
 
 TEST(Xdmf, PathNextToTheSnapshot) {
@@ -177,9 +192,7 @@ TEST(Xdmf, TextHasTheDimensionsAndDatasetPaths) {
   EXPECT_EQ(els[t].attrs.at("NumberOfElements"), "3");
   const int conn = child(els, t, "DataItem");  // explicit connectivity: one vertex per particle
   ASSERT_GE(conn, 0);
-  EXPECT_EQ(els[conn].attrs.at("Dimensions"), "3 1");
-  EXPECT_EQ(els[conn].attrs.at("Format"), "XML");
-  EXPECT_EQ(els[conn].text, "0 1 2");
+  check_item(els, t, "3", "Int", "8", "state_nu0.8200.h5:/particles/trajectory/id");  // 0 ... N-1
   const int time = child(els, g, "Time");
   ASSERT_GE(time, 0);
   EXPECT_DOUBLE_EQ(std::stod(els[time].attrs.at("Value")), 2.5);
@@ -187,24 +200,32 @@ TEST(Xdmf, TextHasTheDimensionsAndDatasetPaths) {
   const int geo = child(els, g, "Geometry");
   ASSERT_GE(geo, 0);
   EXPECT_EQ(els[geo].attrs.at("GeometryType"), "XYZ");
-  check_item(els, geo, "3 3", "Float", "8", "state_nu0.8200.h5:/particles/position");
+  check_slab(els, geo, "3", "state_nu0.8200.h5:/particles/trajectory/position/value");
 
   const int r = attribute_named(els, g, "radius");
   ASSERT_GE(r, 0);
   EXPECT_EQ(els[r].attrs.at("AttributeType"), "Scalar");
   EXPECT_EQ(els[r].attrs.at("Center"), "Node");
-  check_item(els, r, "3", "Float", "8", "state_nu0.8200.h5:/particles/radius");
+  check_item(els, r, "3", "Float", "8", "state_nu0.8200.h5:/particles/trajectory/radius");
 
   const int sp = attribute_named(els, g, "species");
   ASSERT_GE(sp, 0);
   EXPECT_EQ(els[sp].attrs.at("Center"), "Node");
-  check_item(els, sp, "3", "Int", "4", "state_nu0.8200.h5:/particles/species");
+  check_item(els, sp, "3", "Int", "4", "state_nu0.8200.h5:/particles/trajectory/species");
 
   const int v = attribute_named(els, g, "velocity");
   ASSERT_GE(v, 0);
   EXPECT_EQ(els[v].attrs.at("AttributeType"), "Vector");
-  check_item(els, v, "3 3", "Float", "8", "state_nu0.8200.h5:/particles/velocity");
+  check_slab(els, v, "3", "state_nu0.8200.h5:/particles/trajectory/velocity/value");
 
+  // the box is not in the particles' file (a glyph filter would draw its corners)
+  EXPECT_LT(grid_named(els, "box"), 0);
+  EXPECT_EQ(find(els, "Grid").size(), 1u);
+}
+
+TEST(Xdmf, BoxInItsOwnFile) {
+  EXPECT_EQ(xdmf_box_path_for("runs/x/state_nu0.8200.h5"), "runs/x/state_nu0.8200_box.xdmf");
+  const auto els = parse(xdmf_box_text(three(true)));
   // the periodic box as one hexahedron with the box lengths at the far corner
   const int b = grid_named(els, "box");
   ASSERT_GE(b, 0);
@@ -236,7 +257,7 @@ TEST(Xdmf, NoVelocityAttributeWithoutVelocities) {
 
 TEST(Xdmf, FileNameIsEscaped) {
   const std::string text = xdmf_text("a&b<c>.h5", three(false));
-  EXPECT_NE(text.find("a&amp;b&lt;c&gt;.h5:/particles/position"), std::string::npos);
+  EXPECT_NE(text.find("a&amp;b&lt;c&gt;.h5:/particles/trajectory/position/value"), std::string::npos);
   parse(text);
 }
 
@@ -253,7 +274,8 @@ TEST(Xdmf, WrittenAtomicallyNextToTheSnapshot) {
     ++files;
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "left behind: " << e.path();
   }
-  EXPECT_EQ(files, 2u);
+  EXPECT_EQ(files, 3u);
+  EXPECT_EQ(read_file(d / "state_nu0.8200_box.xdmf"), xdmf_box_text(s));
   const std::string text = read_file(x);
   EXPECT_EQ(text, xdmf_text("state_nu0.8200.h5", s));  // bare name, not the directory
   const auto els = parse(text);

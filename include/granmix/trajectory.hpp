@@ -1,0 +1,49 @@
+// The trajectory of a run (docs/format.md, "Trajectory file"): an H5MD 1.1 time series of
+// the particles (positions, velocities, box) appended frame by frame, and an XDMF temporal
+// collection beside it so that ParaView plays it. Code: src/io/trajectory.cpp.
+//
+// Each append opens the file, extends it by one frame and closes it again, so that between
+// appends the file on disk is complete: readable while the run goes on and after it was
+// interrupted. A frame whose append was cut short by a kill is lost with the file's tail only
+// when libhdf5 had not finished its metadata; such a file is moved aside (".damaged") and a
+// new one started, with a warning.
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "granmix/snapshot.hpp"
+
+namespace granmix {
+
+class TrajectoryWriter {
+ public:
+  /// The trajectory at `h5_path` (created at the first append) and its XDMF at
+  /// xdmf_path_for(h5_path). Nothing is touched before the first append.
+  explicit TrajectoryWriter(std::string h5_path);
+  /// Appends `s` as the next frame. Frames of the file at times >= s.time are dropped first:
+  /// they were recorded by an earlier attempt of the same run after the state it resumed
+  /// from, so a resumed run continues the trajectory without duplicate frames. The particles
+  /// (count, radii, species) must be those of the file; throws std::runtime_error otherwise or
+  /// when the file cannot be written. Then rewrites the two XDMF files (atomically).
+  void append(const Snapshot& s);
+  /// Times (s) of the frames in the file now; empty when there is no file.
+  std::vector<double> frame_times() const;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// The times (s) of the frames of the trajectory file `h5_path`; throws when it is not one.
+std::vector<double> trajectory_frame_times(const std::string& h5_path);
+
+/// The XDMF 3 text of a trajectory of `n` particles stored in `h5_file` (as the XDMF refers to
+/// it, normally the bare file name) with frames at `times`: a temporal collection "particles"
+/// (Polyvertex, geometry frame k of position/value, node attributes radius, species, velocity).
+/// The box is in trajectory_box_xdmf_text's file, so that a glyph filter never sees its corners.
+std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, const std::vector<double>& times);
+/// The temporal collection "box" (one hexahedron per frame, inline) of xdmf_box_path_for(h5).
+std::string trajectory_box_xdmf_text(const std::vector<double>& times, const std::vector<Vec3>& box_lengths);
+
+}  // namespace granmix
