@@ -67,6 +67,13 @@ struct ProtocolConfig {
   bool accept_polished = false;
 };
 
+/// What a run records beyond its results (docs/user-guide.md "Trajectories").
+struct OutputConfig {
+  /// Trajectory of the preparation, loading and unloading (trajectory.h5 + trajectory.xdmf in
+  /// the run directory), one frame per this many t_c(AA) at the p-V samples; 0 = off.
+  double trajectory_every = 0;
+};
+
 struct SweepConfig {
   std::vector<int> n_b{50, 400, 1500, 4000, 22500};
   std::vector<std::uint64_t> seeds{1};
@@ -80,6 +87,7 @@ struct RunConfig {
   MixtureConfig mixture;
   Material material;
   ProtocolConfig protocol;
+  OutputConfig output;
   SweepConfig sweep;
   std::string source_text;  ///< the TOML as given
   /// The TOML had a [sweep] table: `granmix sweep` refuses a file without one rather than run

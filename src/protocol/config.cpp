@@ -203,6 +203,10 @@ std::vector<ConfigKey> make_keys() {
       flag("protocol", "accept_polished", GM_FIELD(protocol.accept_polished),
            "replace a relaxed state by its Newton-polished one when safe (needs SUNDIALS)"),
 
+      number("output", "trajectory_every", GM_FIELD(output.trajectory_every), closed(0, 1e6), tc,
+             "record loading and unloading as trajectory.h5 (H5MD) + trajectory.xdmf, a frame at the first p-V "
+             "sample after each multiple of this; 0: off"),
+
       integers("sweep", "n_b", GM_FIELD(sweep.n_b), 1, kMaxParticles, 10000,
                "N_B of the runs of the grid, each >= phi n_a, distinct"),
       integers("sweep", "seeds", GM_FIELD(sweep.seeds), 0, kInt64Max, 10000, "seeds of each N_B, distinct"),
@@ -213,7 +217,7 @@ std::vector<ConfigKey> make_keys() {
 }
 #undef GM_FIELD
 
-const char* const kSections[] = {"mixture", "material", "protocol", "sweep"};
+const char* const kSections[] = {"mixture", "material", "protocol", "output", "sweep"};
 
 bool in_range(const ConfigKey& k, double x) {
   return std::isfinite(x) && (k.lo_open ? x > k.lo : x >= k.lo) && (k.hi_open ? x < k.hi : x <= k.hi);

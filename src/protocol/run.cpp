@@ -29,6 +29,7 @@
 #include "run_dir.hpp"
 #include "stages.hpp"
 #include "states_table.hpp"
+#include "trajectory_recorder.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -262,6 +263,12 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
   PVRecorder pv;
   pv.r_a = M.r_a;
   Stages st(cfg, {&progress, &pv});
+  // the trajectory of the preparation, loading and unloading (output.trajectory_every)
+  std::optional<TrajectoryRecorder> trajectory;
+  if (cfg.output.trajectory_every > 0) {
+    trajectory.emplace((paths.dir / "trajectory.h5").string(), cfg.output.trajectory_every * st.tc_aa);
+    st.observers.push_back(&*trajectory);
+  }
   json unloaded;
   if (fs::exists(paths.unloaded()) || !all_done) unloaded = read_unloaded(paths, nus, done);
   if (unloaded.is_null() && !all_done) {
