@@ -25,14 +25,26 @@ class TrajectoryWriter {
   /// they were recorded by an earlier attempt of the same run after the state it resumed
   /// from, so a resumed run continues the trajectory without duplicate frames. The particles
   /// (count, radii, species) must be those of the file; throws std::runtime_error otherwise or
-  /// when the file cannot be written. Then rewrites the two XDMF files (atomically).
+  /// when the file cannot be written. Then rewrites the two XDMF files (atomically), or leaves
+  /// that to a later append or flush_xdmf() (see there).
   void append(const Snapshot& s);
   /// Times (s) of the frames in the file now; empty when there is no file.
   std::vector<double> frame_times() const;
   const std::string& path() const { return path_; }
+  /// Rewrites the XDMF files if frames were appended since they were last written (append()
+  /// rewrites them at each of the first 32 frames, then when the trajectory grew by a tenth).
+  void flush_xdmf();
+  /// Flushes the XDMF (a failure is a warning on stderr).
+  ~TrajectoryWriter();
+  TrajectoryWriter(const TrajectoryWriter&) = delete;
+  TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
 
  private:
   std::string path_;
+  std::vector<double> times_;  // the frames appended by this writer's last append()
+  std::vector<Vec3> boxes_;
+  std::size_t n_ = 0;
+  std::size_t xdmf_frames_ = 0;  // frames the XDMF files list
 };
 
 /// The times (s) of the frames of the trajectory file `h5_path`; throws when it is not one.

@@ -384,9 +384,31 @@ void TrajectoryWriter::append(const Snapshot& s) {
   }
   c.times.push_back(s.time);
   c.boxes.push_back(s.box.lengths());
-  const std::string name = fs::path(path).filename().string();
-  write_file_atomically(xdmf_path_for(path), trajectory_xdmf_text(name, s.size(), c.times));
-  write_file_atomically(xdmf_box_path_for(path), trajectory_box_xdmf_text(c.times, c.boxes));
+  times_ = std::move(c.times);
+  boxes_ = std::move(c.boxes);
+  n_ = s.size();
+  // The XDMF lists every frame, so rewriting it at each frame would cost O(T^2) in all: it is
+  // rewritten for each of the first 32 frames, then whenever the trajectory grew by a tenth
+  // since the last rewrite, and by flush_xdmf().
+  const std::size_t t = times_.size();
+  if (t <= 32 || t < xdmf_frames_ || t >= xdmf_frames_ + xdmf_frames_ / 10) flush_xdmf();
+}
+
+void TrajectoryWriter::flush_xdmf() {
+  if (times_.size() == xdmf_frames_ && xdmf_frames_ > 0) return;
+  if (times_.empty()) return;
+  const std::string name = fs::path(path_).filename().string();
+  write_file_atomically(xdmf_path_for(path_), trajectory_xdmf_text(name, n_, times_));
+  write_file_atomically(xdmf_box_path_for(path_), trajectory_box_xdmf_text(times_, boxes_));
+  xdmf_frames_ = times_.size();
+}
+
+TrajectoryWriter::~TrajectoryWriter() {
+  try {
+    flush_xdmf();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "granmix: warning: %s\n", e.what());
+  }
 }
 
 }  // namespace granmix

@@ -281,7 +281,8 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     test_hook_after_write(paths.unloaded());
   }
   pv.rows.clear();
-  st.observers = {&progress};  // relaxations are not part of the p-V curve
+  st.observers = {&progress};  // relaxations are not part of the p-V curve (nor of the trajectory)
+  if (trajectory) trajectory->flush();
 
   // ---- every captured state: relax, analyse, perturb for K, and the beta -> 1 limit ----
   std::vector<json> rows;

@@ -33,6 +33,8 @@ class TrajectoryRecorder final : public Observer {
     writer_.append(s);
     times_.push_back(t);
   }
+  /// The XDMF files list every frame recorded so far (called when the recorded stages end).
+  void flush() { writer_.flush_xdmf(); }
 
  private:
   TrajectoryWriter writer_;
