@@ -150,5 +150,28 @@ check("Hertz cost, static W2", hc["step/NB=22500"], 3.97, 0.005, P, "2.9x, 3.0x 
 check("Hertz cost, static W1", hc["step/NB=50"], 2.91, 0.005, P, "2.9x, 3.0x and 4.0x")
 check("Hertz cost, compress W2", hc["compress/NB=22500"], 1.07, 0.005, P, "2.3x, 2.0x and 1.07x")
 
+# the cost of output.trajectory_every (docs/user-guide.md) from docs/data/perf/trajectory_cost.log
+runs = defaultdict(list)  # trajectory_every -> (wall, cpu, frames, bytes, xdmf bytes)
+for line in open(os.path.join(root, "docs/data/perf/trajectory_cost.log")):
+    if line.startswith("#") or not line.strip():
+        continue
+    f = line.split()
+    runs[f[1]].append((float(f[2]), float(f[3]), int(f[5]), int(f[6]), int(f[7])))
+def tmean(every, k):
+    return st.mean(r[k] for r in runs[every])
+ug = "docs/user-guide.md"
+check("trajectory off: CPU s", tmean("0", 1), 4.76, 0.005, ug, "took 4.76 s of CPU (15.8 s wall)")
+check("trajectory off: wall s", tmean("0", 0), 15.8, 0.05, ug, "took 4.76 s of CPU (15.8 s wall)")
+check("trajectory every 10: CPU s", tmean("10", 1), 6.07, 0.005, ug, "6.07 s\n(22.0 s wall)")
+check("trajectory every 10: wall s", tmean("10", 0), 22.0, 0.05, ug, "6.07 s\n(22.0 s wall)")
+check("trajectory every 10: frames", tmean("10", 2), 691, 0, ug, "`trajectory_every = 10`, 691 frames")
+check("trajectory every 100: CPU s", tmean("100", 1), 5.05, 0.005, ug, "5.05 s (16.8 s wall)")
+check("trajectory every 100: wall s", tmean("100", 0), 16.8, 0.05, ug, "5.05 s (16.8 s wall)")
+check("trajectory every 100: frames", tmean("100", 2), 70, 0, ug, "(70 frames)")
+check("trajectory bytes per particle and frame", tmean("10", 3) / (691 * 525), 48.5, 0.05, ug, "48.5 bytes per particle")
+check("trajectory every 10: MB", tmean("10", 3) / 1e6, 17.6, 0.05, ug, "17.6 MB for the 691")
+check("trajectory every 100: MB", tmean("100", 3) / 1e6, 1.8, 0.05, ug, "1.8 MB for the 70")
+check("trajectory XDMF KB per frame", tmean("10", 4) / 691 / 1e3, 2.4, 0.05, ug, "about 2.4 KB per frame")
+
 print(f"{failures} disagreement(s)")
 sys.exit(1 if failures else 0)

@@ -1,7 +1,8 @@
-// Snapshot files (contracts.md "Snapshot file (HDF5), version 1"): round trip, refusal of bad
-// data on write, malformed files written here with the HDF5 C API (refused with an error that
-// names the field, nothing written by the CLI), and files from other tools with other storage
-// (chunked + gzip, float32, int64, fixed-length strings, extra groups) accepted.
+// Snapshot files (docs/format.md "Snapshot file"): round trip, the written file's H5MD layout
+// (version 2), a committed version-1 file read, refusal of bad data on write, malformed
+// version-1 files written here with the HDF5 C API (refused with an error that names the field,
+// nothing written by the CLI), and files from other tools with other storage (chunked + gzip,
+// float32, int64, fixed-length strings, extra groups) accepted.
 #include <gtest/gtest.h>
 #if __has_include(<hdf5.h>)
 #include <hdf5.h>
@@ -562,4 +563,72 @@ TEST(SnapshotIO, ReadsFormatVersion1) {
   EXPECT_EQ(back.velocity[2].z, s.velocity[2].z);
   EXPECT_EQ(back.stage, s.stage);
   EXPECT_EQ(back.material.background_viscosity, 0.1);
+}
+
+namespace {
+// A version-2 file written by write_snapshot, then one object replaced (HDF5 C API) by a
+// dataset of `dims` holding `values` (or removed when `dims` is empty).
+std::string edited_v2(const TempDir& d, const char* name, const std::vector<hsize_t>& dims,
+                      const std::vector<double>& values) {
+  const std::string p = d.file(std::string("v2_") + std::to_string(std::hash<std::string>{}(name)) + ".h5");
+  write_snapshot(p, small());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  EXPECT_GE(f, 0);
+  EXPECT_GE(H5Ldelete(f, name, H5P_DEFAULT), 0) << name;
+  if (!dims.empty()) {
+    const hid_t sp = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    const hid_t ds = H5Dcreate2(f, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    EXPECT_GE(ds, 0) << name;
+    H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    H5Dclose(ds);
+    H5Sclose(sp);
+  }
+  H5Fclose(f);
+  return p;
+}
+
+std::string refusal(const std::string& p) {
+  try {
+    read_snapshot(p);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(read without error)";
+}
+}  // namespace
+
+TEST(SnapshotIO, MalformedVersion2IsRefusedNamingTheField) {
+  TempDir d;
+  const std::string P = "/particles/trajectory";
+  struct Case {
+    std::string name;
+    std::vector<hsize_t> dims;
+    std::vector<double> values;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {P + "/position/value", {}, {}, "position/value"},
+      {P + "/position/value", {2, 2, 3}, std::vector<double>(12, 1e-3), "expected (1,N,3)"},  // two frames
+      {P + "/position/value", {1, 3, 3}, std::vector<double>(9, 1e-3), "/particles/trajectory/radius has 2 entries"},
+      {P + "/box/edges/value", {1, 3, 3}, {1e-2, 1e-3, 0, 0, 2e-2, 0, 0, 0, 3e-2}, "diagonal"},
+      {P + "/box/edges/value", {1, 3}, {1e-2, 2e-2, 3e-2}, "box/edges/value"},
+      {P + "/box/edges/value", {1, 3, 3}, {1e-2, 0, 0, 0, -2e-2, 0, 0, 0, 3e-2}, "edges > 0"},
+      {P + "/id", {2}, {1, 0}, "id must be 0 ... N-1"},
+      {P + "/radius", {}, {}, "radius"},
+      {P + "/species", {2}, {0, 2}, "species"},
+      {P + "/velocity/value", {1, 1, 3}, {0, 0, 0}, "velocity/value has 1 rows"},
+      {"/h5md", {}, {}, "/h5md"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = refusal(edited_v2(d, c.name.c_str(), c.dims, c.values));
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << ": " << msg;
+  }
+  // the unedited file reads, with its time and step from position/time and position/step
+  const std::string ok = d.file("ok.h5");
+  write_snapshot(ok, small());
+  const Snapshot s = read_snapshot(ok);
+  EXPECT_EQ(s.time, 1.5);
+  EXPECT_EQ(s.step, 42);
+  EXPECT_EQ(s.stage, "test");
 }

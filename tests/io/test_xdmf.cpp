@@ -1,8 +1,10 @@
 // XDMF next to a snapshot (include/granmix/xdmf.hpp): the file is well-formed XML (checked by a
 // small tag-balance parser), has the XDMF 3 root, a Polyvertex topology with N elements, the
 // geometry and the attributes referencing the snapshot's datasets with the right dimensions
-// and types, the box as one hexahedron; it is written atomically next to the .h5 and refers to
-// the .h5 by its bare name; a bad snapshot or an unwritable place leaves no file.
+// and types (connectivity the id dataset, geometry and velocity frame 0 of the H5MD layout), no
+// box in it; the box as one hexahedron in a file of its own; both are written atomically next
+// to the .h5 and refer to the .h5 by its bare name; a bad snapshot or an unwritable place
+// leaves no file.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
