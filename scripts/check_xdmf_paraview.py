@@ -48,8 +48,9 @@ def main():
     probe = subprocess.run([pvbatch, "--force-offscreen-rendering", "-c", "import paraview.simple"],
                            capture_output=True, text=True)
     if probe.returncode != 0:
+        last = ((probe.stderr or probe.stdout).strip().splitlines() or [""])[-1]
         print("skipped: %s cannot import paraview.simple (Debian package python3-paraview not installed): %s"
-              % (pvbatch, (probe.stderr or probe.stdout).strip().splitlines()[-1:] or ""))
+              % (pvbatch, last))
         return 77
     failed = passed = 0
     with tempfile.TemporaryDirectory() as tmp:

@@ -4,9 +4,9 @@
 //
 // Each append opens the file, extends it by one frame and closes it again, so that between
 // appends the file on disk is complete: readable while the run goes on and after it was
-// interrupted. A frame whose append was cut short by a kill is lost with the file's tail only
-// when libhdf5 had not finished its metadata; such a file is moved aside (".damaged") and a
-// new one started, with a warning.
+// interrupted. An append cut short by a kill loses that frame; if libhdf5 was writing its
+// metadata then, the file cannot be read: it is moved aside (".damaged") and a new one started,
+// with a warning.
 #pragma once
 #include <cstddef>
 #include <string>

@@ -1,5 +1,5 @@
-// HDF5 snapshot reader and writer (docs/format.md "Snapshot file"), on the
-// HDF5 C API. The reader accepts any chunking, deflate compression (with or without shuffle)
+// HDF5 snapshot reader and writer (docs/format.md "Snapshot file": version 2, the H5MD 1.1
+// layout, written and read; version 1 read), on the HDF5 C API. The reader accepts any chunking, deflate compression (with or without shuffle)
 // and numeric storage type (HDF5 converts to the native type) and ignores unknown groups and
 // attributes.
 #include <fcntl.h>
