@@ -858,7 +858,10 @@ void write_snapshot(const std::string& path, const Snapshot& s) {
       {
         Id g(make_group(path, gm, "state"), H5Gclose);
         attr_string(path, g, "stage", s.stage);
-        for (const auto& [k, v] : s.attributes) attr_double(path, g, k.c_str(), &v, 1);
+        // counts, flags and seeds (integral values) as int64, measurements as float64
+        for (const auto& [k, v] : s.attributes)
+          if (v == std::trunc(v) && std::fabs(v) < 9007199254740992.0) attr_int(path, g, k.c_str(), static_cast<long long>(v));
+          else attr_double(path, g, k.c_str(), &v, 1);
         close_group(path, g, "/granmix/state");
       }
       close_group(path, gm, "/granmix");

@@ -632,3 +632,28 @@ TEST(SnapshotIO, MalformedVersion2IsRefusedNamingTheField) {
   EXPECT_EQ(s.step, 42);
   EXPECT_EQ(s.stage, "test");
 }
+
+TEST(SnapshotIO, IntegralStateAttributesAreStoredAsIntegers) {
+  TempDir d;
+  Snapshot s = small();
+  s.attributes = {{"contacts", 12.0}, {"seed", 7.0}, {"p", 0.5}, {"eq_passes", 1.0}};
+  const std::string p = d.file("ints.h5");
+  write_snapshot(p, s);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t g = H5Gopen2(f, "/granmix/state", H5P_DEFAULT);
+  for (const auto& [name, cls] : std::vector<std::pair<const char*, H5T_class_t>>{
+           {"contacts", H5T_INTEGER}, {"seed", H5T_INTEGER}, {"eq_passes", H5T_INTEGER}, {"p", H5T_FLOAT}}) {
+    const hid_t a = H5Aopen(g, name, H5P_DEFAULT);
+    const hid_t t = H5Aget_type(a);
+    EXPECT_EQ(H5Tget_class(t), cls) << name;
+    double v = -1;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    EXPECT_EQ(v, s.attributes.at(name)) << name;
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Gclose(g);
+  H5Fclose(f);
+}
