@@ -88,32 +88,10 @@ def _columns(rows):
 
 # ---------------------------------------------------------------- snapshots
 def read_snapshot(path) -> dict:
-    """An HDF5 snapshot (docs/format.md) as a dict of numpy arrays. `attributes` holds the
-    numeric /state attributes besides time, step and stage (e.g. the certificate's eq_*): the
-    library's reader does not return them, so they are read here with h5py when it is
-    installed (else `attributes` is empty)."""
-    path = os.fspath(path)
-    d = _granmix.read_snapshot(path)
-    if not d["attributes"]:
-        d["attributes"] = _state_attributes(path)
-    return d
-
-
-def _state_attributes(path):
-    try:
-        import h5py
-    except ImportError:
-        return {}
-    out = {}
-    with h5py.File(path, "r") as f:
-        if "state" in f:
-            for k, v in f["state"].attrs.items():
-                if k in ("time", "step", "stage"):
-                    continue
-                a = np.asarray(v)
-                if a.shape == () and np.issubdtype(a.dtype, np.number):
-                    out[k] = float(a)
-    return out
+    """An HDF5 snapshot (docs/format.md, either format version) as a dict of numpy arrays.
+    `attributes` holds the state's numeric attributes besides time and step (e.g. the
+    certificate's eq_*)."""
+    return _granmix.read_snapshot(os.fspath(path))
 
 
 def write_snapshot(path, snapshot: dict | None = None, **fields) -> None:

@@ -1,7 +1,8 @@
-// Snapshot files (contracts.md "Snapshot file (HDF5), version 1"): round trip, refusal of bad
-// data on write, malformed files written here with the HDF5 C API (refused with an error that
-// names the field, nothing written by the CLI), and files from other tools with other storage
-// (chunked + gzip, float32, int64, fixed-length strings, extra groups) accepted.
+// Snapshot files (docs/format.md "Snapshot file"): round trip, the written file's H5MD layout
+// (version 2), a committed version-1 file read, refusal of bad data on write, malformed
+// version-1 files written here with the HDF5 C API (refused with an error that names the field,
+// nothing written by the CLI), and files from other tools with other storage (chunked + gzip,
+// float32, int64, fixed-length strings, extra groups) accepted.
 #include <gtest/gtest.h>
 #if __has_include(<hdf5.h>)
 #include <hdf5.h>
@@ -223,6 +224,13 @@ TEST(SnapshotIO, RoundTrip) {
   EXPECT_DOUBLE_EQ(r.material.stiffness, 5e8);
   EXPECT_DOUBLE_EQ(r.material.viscosity, 0.5);
   EXPECT_EQ(r.material.law, "linear");
+  // the state's own attributes come back (a measurement as float64, a count as int64)
+  in.attributes["contacts"] = 7;
+  write_snapshot(p, in);
+  const Snapshot a = read_snapshot(p);
+  ASSERT_EQ(a.attributes.size(), 2u);
+  EXPECT_EQ(a.attributes.at("certificate_residual"), 1.25e-9);
+  EXPECT_EQ(a.attributes.at("contacts"), 7.0);
   // the contact law and its parameters are recorded, and a file read back uses them
   in.material.law = "hertz";
   in.material.hertz_stiffness = 3e12;
@@ -331,7 +339,8 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"wrong_format", [](RawFile& f) { f.format = "lammps-dump"; }, "format"},
         Malformed{"wrong_format_fixed", [](RawFile& f) { f.format = "granmix-snapshot-x"; f.format_fixed_length = true; }, "format"},
         Malformed{"no_version", [](RawFile& f) { f.version_present = false; }, "version"},
-        Malformed{"version_2", [](RawFile& f) { f.version = 2; }, "version"},
+        Malformed{"version_3", [](RawFile& f) { f.version = 3; }, "version"},
+        Malformed{"version_2_layout_1", [](RawFile& f) { f.version = 2; }, "/h5md"},
         Malformed{"no_box", [](RawFile& f) { f.box_present = false; }, "/box"},
         Malformed{"box_two_lengths", [](RawFile& f) { f.lengths = {1e-2, 1e-2}; }, "/box"},
         Malformed{"box_zero_edge", [](RawFile& f) { f.lengths[1] = 0; }, "/box"},
@@ -505,20 +514,153 @@ TEST(SnapshotIO, WrittenFileFollowsTheContract) {
     H5Dclose(ds);
     return std::vector<hsize_t>(dims, dims + r);
   };
-  EXPECT_EQ(dims_of("/particles/position", H5T_FLOAT, 8), (std::vector<hsize_t>{2, 3}));
-  EXPECT_EQ(dims_of("/particles/radius", H5T_FLOAT, 8), (std::vector<hsize_t>{2}));
-  EXPECT_EQ(dims_of("/particles/species", H5T_INTEGER, 4), (std::vector<hsize_t>{2}));
-  EXPECT_EQ(dims_of("/particles/velocity", H5T_FLOAT, 8), (std::vector<hsize_t>{2, 3}));
+  const std::string P = "/particles/trajectory";
+  EXPECT_EQ(dims_of((P + "/position/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 2, 3}));
+  EXPECT_EQ(dims_of((P + "/position/step").c_str(), H5T_INTEGER, 8), (std::vector<hsize_t>{1}));
+  EXPECT_EQ(dims_of((P + "/position/time").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1}));
+  EXPECT_EQ(dims_of((P + "/box/edges/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 3, 3}));
+  EXPECT_EQ(dims_of((P + "/radius").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/species").c_str(), H5T_INTEGER, 4), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/id").c_str(), H5T_INTEGER, 8), (std::vector<hsize_t>{2}));
+  EXPECT_EQ(dims_of((P + "/velocity/value").c_str(), H5T_FLOAT, 8), (std::vector<hsize_t>{1, 2, 3}));
   EXPECT_GT(H5Aexists(f, "format"), 0);
   EXPECT_GT(H5Aexists(f, "version"), 0);
-  const hid_t box = H5Gopen2(f, "box", H5P_DEFAULT);
-  EXPECT_GT(H5Aexists(box, "lengths"), 0);
+  for (const char* g : {"/h5md", "/h5md/author", "/h5md/creator", "/h5md/modules/units", "/h5md/modules/granmix"})
+    EXPECT_GT(H5Lexists(f, g, H5P_DEFAULT), 0) << g;
+  const hid_t box = H5Gopen2(f, (P + "/box").c_str(), H5P_DEFAULT);
+  EXPECT_GT(H5Aexists(box, "dimension"), 0);
+  EXPECT_GT(H5Aexists(box, "boundary"), 0);
   H5Gclose(box);
-  const hid_t mat = H5Gopen2(f, "material", H5P_DEFAULT);
-  for (const char* a : {"density", "stiffness", "viscosity", "background_viscosity"}) EXPECT_GT(H5Aexists(mat, a), 0) << a;
+  // step and time are one pair of datasets, hard-linked into each time-dependent element
+  H5O_info_t a{}, b{}, c{};
+  H5Oget_info_by_name(f, (P + "/position/step").c_str(), &a, H5P_DEFAULT);
+  H5Oget_info_by_name(f, (P + "/box/edges/step").c_str(), &b, H5P_DEFAULT);
+  H5Oget_info_by_name(f, (P + "/velocity/step").c_str(), &c, H5P_DEFAULT);
+  EXPECT_EQ(a.addr, b.addr);
+  EXPECT_EQ(a.addr, c.addr);
+  const hid_t mat = H5Gopen2(f, "/granmix/material", H5P_DEFAULT);
+  for (const char* x : {"density", "stiffness", "viscosity", "background_viscosity", "law"}) EXPECT_GT(H5Aexists(mat, x), 0) << x;
   H5Gclose(mat);
-  const hid_t st = H5Gopen2(f, "state", H5P_DEFAULT);
-  for (const char* a : {"time", "step", "stage"}) EXPECT_GT(H5Aexists(st, a), 0) << a;
+  const hid_t st = H5Gopen2(f, "/granmix/state", H5P_DEFAULT);
+  EXPECT_GT(H5Aexists(st, "stage"), 0);
   H5Gclose(st);
+  H5Fclose(f);
+}
+
+TEST(SnapshotIO, ReadsFormatVersion1) {
+  // a file of the version-1 layout as granmix wrote it (import-lammps of fuzz/make_corpus.py's
+  // velocities.data), committed: old snapshots keep reading
+  const Snapshot s = read_snapshot(std::string(GRANMIX_SOURCE_DIR) + "/tests/io/data/snapshot_v1.h5");
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.box.lengths().x, 0.01);
+  EXPECT_DOUBLE_EQ(s.position[0].y, 0.006);
+  EXPECT_DOUBLE_EQ(s.position[2].x, 0.009);
+  EXPECT_DOUBLE_EQ(s.radius[3], 0.0005);
+  EXPECT_EQ(s.species, (std::vector<std::int32_t>{0, 0, 1, 1}));
+  ASSERT_EQ(s.velocity.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.velocity[2].z, -0.3);
+  EXPECT_DOUBLE_EQ(s.material.viscosity, 1.0);
+  EXPECT_DOUBLE_EQ(s.material.background_viscosity, 0.1);
+  EXPECT_EQ(s.stage, "import-lammps");
+  // and written again, it is version 2 with the same content
+  TempDir d;
+  write_snapshot(d.file("v2.h5"), s);
+  const Snapshot back = read_snapshot(d.file("v2.h5"));
+  EXPECT_EQ(back.position[2].x, s.position[2].x);
+  EXPECT_EQ(back.velocity[2].z, s.velocity[2].z);
+  EXPECT_EQ(back.stage, s.stage);
+  EXPECT_EQ(back.material.background_viscosity, 0.1);
+}
+
+namespace {
+// A version-2 file written by write_snapshot, then one object replaced (HDF5 C API) by a
+// dataset of `dims` holding `values` (or removed when `dims` is empty).
+std::string edited_v2(const TempDir& d, const char* name, const std::vector<hsize_t>& dims,
+                      const std::vector<double>& values) {
+  const std::string p = d.file(std::string("v2_") + std::to_string(std::hash<std::string>{}(name)) + ".h5");
+  write_snapshot(p, small());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  EXPECT_GE(f, 0);
+  EXPECT_GE(H5Ldelete(f, name, H5P_DEFAULT), 0) << name;
+  if (!dims.empty()) {
+    const hid_t sp = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    const hid_t ds = H5Dcreate2(f, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    EXPECT_GE(ds, 0) << name;
+    H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    H5Dclose(ds);
+    H5Sclose(sp);
+  }
+  H5Fclose(f);
+  return p;
+}
+
+std::string refusal(const std::string& p) {
+  try {
+    read_snapshot(p);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(read without error)";
+}
+}  // namespace
+
+TEST(SnapshotIO, MalformedVersion2IsRefusedNamingTheField) {
+  TempDir d;
+  const std::string P = "/particles/trajectory";
+  struct Case {
+    std::string name;
+    std::vector<hsize_t> dims;
+    std::vector<double> values;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {P + "/position/value", {}, {}, "position/value"},
+      {P + "/position/value", {2, 2, 3}, std::vector<double>(12, 1e-3), "expected (1,N,3)"},  // two frames
+      {P + "/position/value", {1, 3, 3}, std::vector<double>(9, 1e-3), "/particles/trajectory/radius has 2 entries"},
+      {P + "/box/edges/value", {1, 3, 3}, {1e-2, 1e-3, 0, 0, 2e-2, 0, 0, 0, 3e-2}, "diagonal"},
+      {P + "/box/edges/value", {1, 3}, {1e-2, 2e-2, 3e-2}, "box/edges/value"},
+      {P + "/box/edges/value", {1, 3, 3}, {1e-2, 0, 0, 0, -2e-2, 0, 0, 0, 3e-2}, "edges > 0"},
+      {P + "/id", {2}, {1, 0}, "id must be 0 ... N-1"},
+      {P + "/radius", {}, {}, "radius"},
+      {P + "/species", {2}, {0, 2}, "species"},
+      {P + "/velocity/value", {1, 1, 3}, {0, 0, 0}, "velocity/value has 1 rows"},
+      {"/h5md", {}, {}, "/h5md"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = refusal(edited_v2(d, c.name.c_str(), c.dims, c.values));
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << ": " << msg;
+  }
+  // the unedited file reads, with its time and step from position/time and position/step
+  const std::string ok = d.file("ok.h5");
+  write_snapshot(ok, small());
+  const Snapshot s = read_snapshot(ok);
+  EXPECT_EQ(s.time, 1.5);
+  EXPECT_EQ(s.step, 42);
+  EXPECT_EQ(s.stage, "test");
+}
+
+TEST(SnapshotIO, IntegralStateAttributesAreStoredAsIntegers) {
+  TempDir d;
+  Snapshot s = small();
+  s.attributes = {{"contacts", 12.0}, {"seed", 7.0}, {"p", 0.5}, {"eq_passes", 1.0}};
+  const std::string p = d.file("ints.h5");
+  write_snapshot(p, s);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t g = H5Gopen2(f, "/granmix/state", H5P_DEFAULT);
+  for (const auto& [name, cls] : std::vector<std::pair<const char*, H5T_class_t>>{
+           {"contacts", H5T_INTEGER}, {"seed", H5T_INTEGER}, {"eq_passes", H5T_INTEGER}, {"p", H5T_FLOAT}}) {
+    const hid_t a = H5Aopen(g, name, H5P_DEFAULT);
+    const hid_t t = H5Aget_type(a);
+    EXPECT_EQ(H5Tget_class(t), cls) << name;
+    double v = -1;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    EXPECT_EQ(v, s.attributes.at(name)) << name;
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Gclose(g);
   H5Fclose(f);
 }
