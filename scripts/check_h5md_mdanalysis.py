@@ -103,7 +103,8 @@ def main():
         with open(data, "w") as fh:
             fh.write(DATA)
         snap = os.path.join(tmp, "four.h5")
-        subprocess.run([exe, "import-lammps", data, "--out", snap], check=True)
+        subprocess.run([exe, "import-lammps", data, "--out", snap, "--law", "linear", "--stiffness", "5e8", "--viscosity", "1",
+                        "--background-viscosity", "0.1"], check=True)
         check_h5md_metadata(snap, 4)
         # as MDAnalysis 2.4 is, it refuses the file for its unit "m" alone
         try:

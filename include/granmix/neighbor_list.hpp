@@ -77,6 +77,9 @@ class NeighborList {
   /// the previous one makes the sum unknown (checked in full until a check measures it), so a
   /// stepper that reports nothing is always checked in full.
   void report_motion_bound(double d) { pending_bound_ = d; have_pending_ = true; }
+  /// Threads of the displacement check and of the near list's refresh (the System sets its
+  /// step_threads() before each update); the list is the same for any number.
+  void set_threads(int n) { threads_ = n < 1 ? 1 : n; }
 
  private:
   void group_by_first(std::span<const double> radius);
@@ -95,6 +98,7 @@ class NeighborList {
   std::vector<Pair> npairs_;  // the near list and its build state
   std::vector<std::uint8_t> nimages_;
   std::vector<std::uint32_t> noffsets_, nrows_;
+  int threads_ = 1;
   std::vector<std::uint8_t> near_flag_;  // the threaded build's marks, one per list pair
   std::vector<Vec3> xn0_;
   Vec3 Ln0_;

@@ -40,6 +40,10 @@ struct SystemOptions {
   /// this many particles: it pays when the particle data are beyond the caches and costs when
   /// they are not (docs/performance.md, "Out of cache"). Changes no result, only speed.
   std::size_t prefetch_min_particles = std::size_t(1) << 17;
+  /// Systems of fewer particles run every step on one thread, whatever thread_count() says:
+  /// below ~5e4 particles threads did not pay where they were measured (docs/performance.md,
+  /// "Threads"). Changes no result, only speed.
+  std::size_t threads_min_particles = 50000;
 };
 
 class System {

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <omp.h>
+#include "granmix/parallel_for.hpp"
 
-#include "granmix/threads.hpp"
 
 namespace granmix {
 
@@ -16,16 +15,11 @@ namespace {
 // Largest squared peculiar displacement |x_i - s x0_i|^2 (s = L/L0 componentwise): one pass
 // without an early exit, four accumulators, so that it runs at memory speed.
 // A maximum, so the threads (each over a contiguous part) give the serial result exactly.
-double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const Vec3& s) {
+double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const Vec3& s, int threads) {
   const Vec3* x = p.position.data();
   const Vec3* y = x0.data();
   const std::size_t n = p.size();
-  const int threads = n >= 4096 ? thread_count() : 1;
-  double best = 0.0;
-#pragma omp parallel num_threads(threads) if (threads > 1) reduction(max : best)
-  {
-    const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
-    const std::size_t a = n * t / nt, b = n * (t + 1) / nt;
+  return parallel_max(n, threads, [&](std::size_t a, std::size_t b) {
     double m[4] = {0, 0, 0, 0};
     std::size_t i = a;
     for (; i + 4 <= b; i += 4)
@@ -35,9 +29,8 @@ double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const 
         m[u] = std::max(m[u], dx * dx + dy * dy + dz * dz);
       }
     for (; i < b; ++i) m[0] = std::max(m[0], norm2(x[i] - cmul(y[i], s)));
-    best = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
-  }
-  return best;
+    return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+  });
 }
 
 // True while no pair can have closed `skin` since positions x0 in a box of edges L0: twice the
@@ -46,7 +39,7 @@ double max_displacement2(const Particles& p, const std::vector<Vec3>& x0, const 
 // bounds (inf = unknown), or the displacement measured here, which then replaces it, so that
 // the next full pass waits until the reported motion can have used up the rest of the budget.
 bool list_still_valid(const Box& box, const Particles& p, double skin, const std::vector<Vec3>& x0, const Vec3& L0,
-                      double max_cut, double& motion, std::size_t& checks) {
+                      double max_cut, double& motion, std::size_t& checks, int threads) {
   const Vec3& L = box.lengths();
   // Affine part: a pair at distance <= max_cut moves closer by at most max_cut (1 - L/L0).
   double shrink = 0.0;
@@ -57,7 +50,7 @@ bool list_still_valid(const Box& box, const Particles& p, double skin, const std
   // Plain differences: the list caches each pair's periodic image, so a position that a
   // caller wrapped since the build (a jump by L) must trigger a rebuild too.
   ++checks;
-  const double d2 = max_displacement2(p, x0, Vec3{L.x / L0.x, L.y / L0.y, L.z / L0.z});
+  const double d2 = max_displacement2(p, x0, Vec3{L.x / L0.x, L.y / L0.y, L.z / L0.z}, threads);
   motion = std::sqrt(d2);
   return d2 <= 0.25 * budget * budget;
 }
@@ -75,7 +68,7 @@ void NeighborList::build_near(const Box& box, const Particles& p) {
   noffsets_.assign(n + 1, 0);
   const Vec3* x = p.position.data();
   const double* r = p.radius.data();
-  const int threads = n >= 4096 ? thread_count() : 1;
+  const int threads = threads_;
   if (threads > 1) {
     // threaded: mark the near pairs row by row, count them per row, then copy them in order;
     // the same list as the serial loop below (which keeps its single pass)
@@ -173,9 +166,9 @@ bool NeighborList::update(const Box& box, Particles& p, bool force) {
   motion_sum_ = motion_sum_ * grow + bound;
   nmotion_sum_ = nmotion_sum_ * grow + bound;
   have_pending_ = false;
-  if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_, displacement_checks_)) {
+  if (built_ && !force && skin_ > 0 && list_still_valid(box, p, skin_, x0_, L0_, max_cut_, motion_sum_, displacement_checks_, threads_)) {
     // the outer list holds every pair that can touch; refresh the near list when it may not
-    if (near_enabled() && !list_still_valid(box, p, near_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_, displacement_checks_))
+    if (near_enabled() && !list_still_valid(box, p, near_skin(), xn0_, Ln0_, nmax_cut_, nmotion_sum_, displacement_checks_, threads_))
       build_near(box, p);
     return false;
   }

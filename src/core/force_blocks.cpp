@@ -72,10 +72,14 @@ namespace {
 
 // The serial loop of system.cpp (pair_loop, kForces without kStats) over one block's rows,
 // except that a contribution to a particle outside [lo, hi) is left to that particle's block.
+// The law, the image shifts and the strain rate are copied in (by value, into locals): through
+// a pointer or a reference the compiler would have to reload them after every store to f.
 template <bool kRows, bool kPrefetch, class Law>
-void block_loop(const NeighborList::View& list, const Particles& p, const Vec3* v, const Vec3* shift,
-                const Vec3& rate, const Law& law, Vec3* f, std::uint32_t lo, std::uint32_t hi, std::uint32_t r0,
+void block_loop(const NeighborList::View& list, const Particles& p, const Vec3* v, const Vec3* shift_in,
+                const Vec3 rate, const Law law, Vec3* f, std::uint32_t lo, std::uint32_t hi, std::uint32_t r0,
                 std::uint32_t r1) {
+  Vec3 shift[27];
+  for (int c = 0; c < 27; ++c) shift[c] = shift_in[c];
   const Vec3* x = p.position.data();
   const double* r = p.radius.data();
   const double* im = p.inv_mass.data();

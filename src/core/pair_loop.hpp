@@ -41,10 +41,11 @@ inline bool pair_force(const Vec3& d, const Vec3& vrel, double cut, const Law& l
   return true;
 }
 
-// o += s d and o -= s d with one rounding per component: a fused multiply-add where the CPU has
-// one (what GCC's contraction made of `o += s * d` before it was written out), plain otherwise.
-// Written out so that no compiler decision can round a pair's contribution differently in the
-// serial and the threaded loop.
+// o += s d and o -= s d with one rounding per component, for the threaded loop: a fused
+// multiply-add where the CPU has one, which is what GCC's contraction makes of the serial loop's
+// `fi += F; f[j] -= F` (F = s d), plain otherwise. Left to the contraction, the threaded loop was
+// rounded differently (tests/core/test_threads.cpp); the serial loop keeps its own spelling,
+// which GCC vectorises (written with these, it ran 10-20% slower).
 inline void add_scaled(Vec3& o, double s, const Vec3& d) {
 #ifdef __FMA__
   o.x = std::fma(s, d.x, o.x), o.y = std::fma(s, d.y, o.y), o.z = std::fma(s, d.z, o.z);

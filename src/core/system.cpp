@@ -8,6 +8,7 @@
 #include "granmix/contact_law.hpp"
 #include "core/force_blocks.hpp"
 #include "core/pair_loop.hpp"
+#include "granmix/parallel_for.hpp"
 #include "granmix/threads.hpp"
 
 namespace granmix {
@@ -113,8 +114,9 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
         // relative velocity including the affine field of the deforming box
         if (!pair_force(d, vi - v[j] + cmul(rate, d), ri + r[j], law, pair_data(law, ri, r[j], im, i, j), pf)) continue;
         if constexpr (kForces) {
-          add_scaled(fi, pf.s, d);
-          sub_scaled(f[j], pf.s, d);
+          const Vec3 F = pf.s * d;  // contracted by GCC into fi + s d and f_j - s d, fused
+          fi += F;
+          f[j] -= F;
         }
         if constexpr (kStats) account(i, j, pf);
       }
@@ -130,8 +132,9 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
       const Vec3 d = x[i] - x[j] + shift[img[k]];
       if (!pair_force(d, v[i] - v[j] + cmul(rate, d), r[i] + r[j], law, pair_data(law, r[i], r[j], im, i, j), pf)) continue;
       if constexpr (kForces) {
-        add_scaled(f[i], pf.s, d);
-        sub_scaled(f[j], pf.s, d);
+        const Vec3 F = pf.s * d;
+        f[i] += F;
+        f[j] -= F;
       }
       if constexpr (kStats) account(i, j, pf);
     }
@@ -161,11 +164,8 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
 
 }  // namespace
 
-// Below this many particles a step is too short for threads to pay (docs/performance.md).
-constexpr std::size_t kThreadedMinParticles = 512;
-
 int System::step_threads() const {
-  return particles.size() >= kThreadedMinParticles ? thread_count() : 1;
+  return particles.size() >= opt_.threads_min_particles ? thread_count() : 1;
 }
 
 void System::compute_forces() {
@@ -173,12 +173,14 @@ void System::compute_forces() {
   const std::size_t n = particles.size();
   const Vec3* v = particles.velocity.data();
   Vec3* f = particles.force.data();
-#pragma omp parallel for schedule(static) num_threads(step_threads()) if (step_threads() > 1)
-  for (std::size_t i = 0; i < n; ++i) f[i] = -gb * v[i];
+  parallel_for(n, step_threads(), [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) f[i] = -gb * v[i];
+  });
   add_contact_forces(v);
 }
 
 void System::add_contact_forces(const Vec3* v) {
+  nlist_->set_threads(step_threads());
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
       (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
     sort_due_ = true;

@@ -6,6 +6,7 @@
 #include <type_traits>
 
 #include "granmix/integrator.hpp"
+#include "granmix/parallel_for.hpp"
 
 namespace granmix {
 
@@ -51,9 +52,9 @@ void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
   auto drift = [&](auto deform_tag, auto pending_tag) {
     constexpr bool kDeform = decltype(deform_tag)::value;
     constexpr bool kPending = decltype(pending_tag)::value;
+    return parallel_max(n, threads, [&](std::size_t i0, std::size_t i1) {
     double vmax2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : vmax2) num_threads(threads) if (threads > 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = i0; i < i1; ++i) {
       double ux = v[i].x, uy = v[i].y, uz = v[i].z;
       if constexpr (kPending) {
         const double b = hp * im[i];
@@ -76,6 +77,7 @@ void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
       f[i].x = -gb * wx, f[i].y = -gb * wy, f[i].z = -gb * wz;
     }
     return vmax2;
+    });
   };
   const double vmax2 = deform ? (kick_pending_ ? drift(std::true_type{}, std::true_type{})
                                               : drift(std::true_type{}, std::false_type{}))
@@ -102,11 +104,12 @@ void VelocityVerlet::sync(System& sys) {
   const double h = pending_h_;
   const std::size_t n = p.size();
   const int threads = sys.step_threads();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double a = h * im[i];
-    v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
-  }
+  parallel_for(n, threads, [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double a = h * im[i];
+      v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
+    }
+  });
   kick_pending_ = false;
 }
 

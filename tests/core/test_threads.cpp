@@ -28,6 +28,7 @@ Result run(const Snapshot& s, int threads, int steps, double rate, std::size_t p
   set_thread_count(threads);
   SystemOptions opt;
   opt.prefetch_min_particles = prefetch_min;
+  opt.threads_min_particles = 0;  // threads at every size (by default only large systems use them)
   System sys(s, opt);
   sys.box.set_isotropic_strain_rate(rate);
   VelocityVerlet vv;
@@ -104,8 +105,8 @@ TEST(Threads, SeaOfFinesFlatTraversalUnderCompressionIsBitwiseIndependent) {
 }
 
 TEST(Threads, LargeSystemWithThreadedListChecksAndNearListIsBitwiseIndependent) {
-  // 8 copies of W1 (8400 particles): above the size where the displacement check and the near
-  // list's refresh run on threads too; compressed, so both happen on the way
+  // 8 copies of W1 (8400 particles), compressed: the displacement check and the near list's
+  // refresh run on the way, and on threads too
   const Snapshot s = with_random_velocities(states::tile(states::peer_state("packed_w1"), 2), 20.0, 4);
   const Result one = expect_thread_independent(s, 1500, -200.0, std::size_t(1) << 30);
   EXPECT_GE(one.near_rebuilds, 3u) << "the near list was not refreshed: the test does not cover it";

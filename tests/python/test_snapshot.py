@@ -51,7 +51,8 @@ def test_lammps_data_matches_cli_import(w1, tmp_path, exe):
     s = granmix.read_snapshot(w1)
     assert len(s["radius"]) == 1050
     out = tmp_path / "cli.h5"
-    subprocess.run([exe, "import-lammps", str(w1).replace(".h5", ".data"), "--out", str(out)], check=True,
+    subprocess.run([exe, "import-lammps", str(w1).replace(".h5", ".data"), "--out", str(out), "--law", "linear",
+                    "--stiffness", "5e8", "--viscosity", "1", "--background-viscosity", "0.1"], check=True,
                    capture_output=True)
     c = granmix.read_snapshot(out)
     np.testing.assert_array_equal(c["position"], s["position"])
