@@ -309,28 +309,7 @@ py::dict py_certify(py::handle snap, double residual_tol, double correction_tol,
     co.detector = detector;
     co.keep_positions = polish;  // the command's --polish: K then of the polished state
     const Certificate c = certify_equilibrium(s, co);
-    out.update({{"passes", c.passes},
-                {"converged", c.converged},
-                {"kinsol_flag", c.kinsol_flag_name},
-                {"iterations", c.iterations},
-                {"linear_iterations", c.linear_iterations},
-                {"residual_before", num(c.residual_before)},
-                {"residual_after", num(c.residual_after)},
-                {"correction", num(c.correction)},
-                {"newton_ftol", num(c.newton_ftol)},
-                {"mean_overlap", num(c.mean_overlap)},
-                {"kinetic_ratio", num(c.kinetic_ratio)},
-                {"rattler_force", num(c.rattler_force)},
-                {"rattler_load", num(c.rattler_load)},
-                {"rattler_load_mean", num(c.rattler_load_mean)},
-                {"particles", c.particles},
-                {"non_rattlers", c.non_rattlers},
-                {"contacts", c.contacts},
-                {"contacts_opened", c.contacts_opened},
-                {"contacts_closed", c.contacts_closed},
-                {"rattler_contacts_changed", c.rattler_contacts_changed},
-                {"certificate_seconds", c.seconds},
-                {"reason", c.reason}});
+    out.update(certificate_json(c));
     if (c.converged) polished = c.positions;
     if (modulus) {
       LinearResponseOptions lo;
@@ -338,21 +317,7 @@ py::dict py_certify(py::handle snap, double residual_tol, double correction_tol,
       lo.detector = detector;
       Snapshot m = s;
       if (c.converged && !c.positions.empty()) m.position = c.positions;
-      BulkModulus K = linear_bulk_modulus(m, lo);
-      if (K.ok && !std::isfinite(K.K)) K.ok = false, K.message = "K is not a finite number";
-      out.update({{"K", num(K.K)},
-                  {"K_AA", num(K.K_part[0])},
-                  {"K_AB", num(K.K_part[1])},
-                  {"K_BB", num(K.K_part[2])},
-                  {"K_affine", num(K.K_affine)},
-                  {"K_prime", num(K.K_prime)},
-                  {"P", num(K.P)},
-                  {"p_n", num(with_law(make_contact_law(s.material), [&](const auto& l) { return l.reduced(K.P, K.r_A); }))},
-                  {"modulus_ok", K.ok},
-                  {"modulus_of_static_state", c.passes},
-                  {"modulus_solver", K.solver},
-                  {"modulus_seconds", K.seconds}});
-      if (!K.ok) out["modulus_message"] = K.message;
+      out.update(linear_modulus_json(linear_bulk_modulus(m, lo), s.material, c.passes));
     }
   }
   py::dict d = to_py(out);

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "granmix/certifier.hpp"
 #include "granmix/linear_response.hpp"
 #include "granmix/snapshot.hpp"
@@ -144,5 +146,9 @@ void apply_positions(System& sys, std::span<const Vec3> positions_input_order);
 /// The certificate as the runner's hook (RunOptions::certify): certify_equilibrium(s, opt)
 /// with keep_positions when the runner asks for the polished state; columns attributes("eq_").
 Certifier kinsol_certifier(CertificateOptions opt = {});
+
+/// The certificate's report as `granmix certify` prints it (and the Python module returns it):
+/// every field of Certificate but the positions, non-finite numbers as null (docs/format.md).
+nlohmann::json certificate_json(const Certificate& c);
 
 }  // namespace granmix

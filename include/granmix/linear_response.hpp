@@ -11,8 +11,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "granmix/box.hpp"
 #include "granmix/contact_law.hpp"
+#include "granmix/material.hpp"
 #include "granmix/snapshot.hpp"
 #include "granmix/vec3.hpp"
 
@@ -142,6 +145,12 @@ struct BulkModulus {
 BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const LinearResponseOptions& opt = {});
 /// Builds the network of a snapshot, then as above.
 BulkModulus linear_bulk_modulus(const Snapshot& s, const LinearResponseOptions& opt = {});
+
+/// The linear-response K as `granmix certify` reports it (and the Python module's certify): K,
+/// its parts, K_affine, K_prime, P and p_n (reduced by the material's law), modulus_ok (never
+/// true without a finite K), modulus_of_static_state, the solver, the time, and
+/// modulus_message when not ok; non-finite numbers as null (docs/format.md).
+nlohmann::json linear_modulus_json(BulkModulus K, const Material& material, bool of_static_state);
 
 /// r_A of a state: radius of the first species-0 particle, else the largest radius.
 double reference_radius_A(std::span<const double> radius, std::span<const std::int32_t> species);

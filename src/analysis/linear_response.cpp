@@ -322,4 +322,28 @@ BulkModulus linear_bulk_modulus(const Snapshot& s, const LinearResponseOptions& 
   return linear_bulk_modulus(net, rA, opt);
 }
 
+
+nlohmann::json linear_modulus_json(BulkModulus K, const Material& material, bool of_static_state) {
+  if (K.ok && !std::isfinite(K.K)) {  // never "ok" without a number
+    K.ok = false;
+    K.message = "K is not a finite number";
+  }
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  nlohmann::json j = {{"K", num(K.K)},
+                      {"K_method", "linear"},  // states.csv's K_method: this K is always linear response
+                      {"K_AA", num(K.K_part[0])},
+                      {"K_AB", num(K.K_part[1])},
+                      {"K_BB", num(K.K_part[2])},
+                      {"K_affine", num(K.K_affine)},
+                      {"K_prime", num(K.K_prime)},
+                      {"P", num(K.P)},
+                      {"p_n", num(with_law(make_contact_law(material), [&](const auto& l) { return l.reduced(K.P, K.r_A); }))},
+                      {"modulus_ok", K.ok},
+                      {"modulus_of_static_state", of_static_state},  // K means nothing for a state that fails
+                      {"modulus_solver", K.solver},
+                      {"modulus_seconds", K.seconds}};
+  if (!K.ok) j["modulus_message"] = K.message;
+  return j;
+}
+
 }  // namespace granmix

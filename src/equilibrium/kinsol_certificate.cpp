@@ -572,4 +572,32 @@ void apply_positions(System& sys, std::span<const Vec3> x) {
   sys.compute_forces();
 }
 
+
+nlohmann::json certificate_json(const Certificate& c) {
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  const nlohmann::json j = {{"passes", c.passes},
+                {"converged", c.converged},
+                {"kinsol_flag", c.kinsol_flag_name},
+                {"iterations", c.iterations},
+                {"linear_iterations", c.linear_iterations},
+                {"residual_before", num(c.residual_before)},
+                {"residual_after", num(c.residual_after)},
+                {"correction", num(c.correction)},
+                {"newton_ftol", num(c.newton_ftol)},
+                {"mean_overlap", num(c.mean_overlap)},
+                {"kinetic_ratio", num(c.kinetic_ratio)},
+                {"rattler_force", num(c.rattler_force)},
+                {"rattler_load", num(c.rattler_load)},
+                {"rattler_load_mean", num(c.rattler_load_mean)},
+                {"particles", c.particles},
+                {"non_rattlers", c.non_rattlers},
+                {"contacts", c.contacts},
+                {"contacts_opened", c.contacts_opened},
+                {"contacts_closed", c.contacts_closed},
+                {"rattler_contacts_changed", c.rattler_contacts_changed},
+                {"certificate_seconds", c.seconds},
+                {"reason", c.reason}};
+  return j;
+}
+
 }  // namespace granmix
