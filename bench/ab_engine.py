@@ -15,12 +15,14 @@ import subprocess
 import sys
 
 
-def run(exe, flt, min_time):
+def run(exe, flt, min_time, env=None, counter="cpu_ns_per_particle"):
+    """{benchmark name: its counter `counter`_step (or `counter` for per-particle benchmarks)}."""
     out = subprocess.run([exe, f"--benchmark_filter={flt}", "--benchmark_format=json",
-                          f"--benchmark_min_time={min_time}"], capture_output=True, text=True, check=True).stdout
+                          f"--benchmark_min_time={min_time}"], capture_output=True, text=True, check=True,
+                         env=env).stdout
     res = {}
     for b in json.loads(out)["benchmarks"]:
-        key = "cpu_ns_per_particle_step" if "cpu_ns_per_particle_step" in b else "cpu_ns_per_particle"
+        key = counter + "_step" if counter + "_step" in b else counter
         res[b["name"]] = b[key]
     return res
 

@@ -11,23 +11,17 @@ noisy machine from deciding the answer.
       --filter '^scaling/NB=22500/tiles=2$'
 """
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ab_engine  # noqa: E402  (the runner of one benchmark binary)
 
 
 def run(exe, flt, min_time, threads):
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
-    out = subprocess.run([exe, f"--benchmark_filter={flt}", "--benchmark_format=json",
-                          f"--benchmark_min_time={min_time}"], capture_output=True, text=True, check=True,
-                         env=env).stdout
-    res = {}
-    for b in json.loads(out)["benchmarks"]:
-        key = "ns_per_particle_step" if "ns_per_particle_step" in b else "ns_per_particle"
-        res[b["name"]] = b[key]
-    return res
+    return ab_engine.run(exe, flt, min_time, env=dict(os.environ, OMP_NUM_THREADS=str(threads)),
+                         counter="ns_per_particle")
 
 
 def main():

@@ -139,8 +139,7 @@ inline void apply(const std::vector<ForceBlocks::Term>& term, const std::uint32_
 void ForceBlocks::add_forces(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
                              const ContactLaw& law, Vec3* f, bool prefetch) {
   const NeighborList::View list = nl.near();
-  // the serial loop's choice of traversal (system.cpp, kRowLoopMinPairsPerRow)
-  const bool rows = double(list.pairs.size()) >= 4.0 * double(list.rows.size());
+  const bool rows = row_traversal(list);  // the serial loop's choice
   Vec3 shift[27];
   for (int c = 0; c < 27; ++c) shift[c] = NeighborList::image_shift(c, box.lengths());
   const Vec3 rate = box.strain_rate();

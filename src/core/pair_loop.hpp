@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "granmix/contact_law.hpp"
+#include "granmix/neighbor_list.hpp"
 #include "granmix/particles.hpp"
 #include "granmix/vec3.hpp"
 
@@ -65,5 +66,13 @@ inline void sub_scaled(Vec3& o, double s, const Vec3& d) {
 // places ahead in the list: the loads of x_j, v_j, r_j and f_j then overlap the force arithmetic
 // instead of stalling it. Small systems skip it (SystemOptions::prefetch_min_particles).
 constexpr std::size_t kPrefetchAhead = 32;
+
+// The force loop walks the list row by row (the owner's force in registers) once rows average
+// this many pairs, else pair by pair (measured on W1/W2, docs/performance.md); the serial and
+// the threaded loop choose alike.
+constexpr double kRowLoopMinPairsPerRow = 4.0;
+inline bool row_traversal(const NeighborList::View& list) {
+  return double(list.pairs.size()) >= kRowLoopMinPairsPerRow * double(list.rows.size());
+}
 
 }  // namespace granmix::detail

@@ -143,14 +143,12 @@ ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, 
   return st;
 }
 
-// Row traversal once rows average this many pairs (measured on W1/W2, docs/performance.md).
-constexpr double kRowLoopMinPairsPerRow = 4.0;
 
 template <bool kForces, bool kStats>
 ForceStats pair_loop(const NeighborList& nl, const Particles& p, const Vec3* v, const Box& box,
                      const ContactLaw& law, Vec3* f, bool prefetch) {
   const NeighborList::View list = nl.near();
-  const bool rows = double(list.pairs.size()) >= kRowLoopMinPairsPerRow * double(list.rows.size());
+  const bool rows = detail::row_traversal(list);
   return std::visit(
       [&](const auto& l) {
         if (prefetch)

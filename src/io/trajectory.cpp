@@ -15,6 +15,8 @@
 
 namespace fs = std::filesystem;
 
+#include "xml_text.hpp"
+
 namespace granmix {
 namespace {
 
@@ -199,31 +201,10 @@ void create(const std::string& path, const Snapshot& s) {
   if (!f.release()) h5::wfail(path, "cannot close the HDF5 file");
 }
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, const std::vector<double>& times) {
-  const std::string f = xml_escape(h5_file);
+  const std::string f = xml::escape(h5_file);
   const std::string N = std::to_string(n), T = std::to_string(times.size());
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -242,7 +223,7 @@ std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, cons
   };
   for (std::size_t k = 0; k < times.size(); ++k) {
     o << "      <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
-      << "        <Time Value=\"" << num(times[k]) << "\"/>\n"
+      << "        <Time Value=\"" << xml::num(times[k]) << "\"/>\n"
       // the connectivity 0 ... N-1 (one vertex cell per particle) is the id dataset itself
       << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">\n"
       << "          <DataItem Dimensions=\"" << N << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << f
@@ -282,13 +263,13 @@ std::string trajectory_box_xdmf_text(const std::vector<double>& times, const std
     const double x = L.x, y = L.y, z = L.z;
     const double c[8][3] = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0}, {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
     o << "      <Grid Name=\"box " << k << "\" GridType=\"Uniform\">\n"
-      << "        <Time Value=\"" << num(times[k]) << "\"/>\n"
+      << "        <Time Value=\"" << xml::num(times[k]) << "\"/>\n"
       << "        <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
       << "          <DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
       << "        </Topology>\n"
       << "        <Geometry GeometryType=\"XYZ\">\n"
       << "          <DataItem Dimensions=\"8 3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">";
-    for (const auto& p : c) o << " " << num(p[0]) << " " << num(p[1]) << " " << num(p[2]);
+    for (const auto& p : c) o << " " << xml::num(p[0]) << " " << xml::num(p[1]) << " " << xml::num(p[2]);
     o << "</DataItem>\n"
       << "        </Geometry>\n"
       << "      </Grid>\n";

@@ -8,30 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "xml_text.hpp"
+
 namespace granmix {
 namespace {
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 // One HDF5 dataset reference as a DataItem.
 void hdf_item(std::ostringstream& o, const std::string& indent, const std::string& dims, const char* type,
@@ -76,16 +56,16 @@ std::string header() {
 }  // namespace
 
 std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
-  const std::string f = xml_escape(h5_file);
+  const std::string f = xml::escape(h5_file);
   const std::string n = std::to_string(s.size());
   const Vec3 L = s.box.lengths();
   std::ostringstream o;
   o << header() << "    <Information Name=\"format\" Value=\"granmix-snapshot 2\"/>\n"
-    << "    <Information Name=\"box_lengths\" Value=\"" << num(L.x) << " " << num(L.y) << " " << num(L.z)
+    << "    <Information Name=\"box_lengths\" Value=\"" << xml::num(L.x) << " " << xml::num(L.y) << " " << xml::num(L.z)
     << "\"/>\n"
-    << "    <Information Name=\"stage\" Value=\"" << xml_escape(s.stage) << "\"/>\n"
+    << "    <Information Name=\"stage\" Value=\"" << xml::escape(s.stage) << "\"/>\n"
     << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
-    << "      <Time Value=\"" << num(s.time) << "\"/>\n"
+    << "      <Time Value=\"" << xml::num(s.time) << "\"/>\n"
     << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n";
   // Explicit connectivity 0 ... N-1 (one vertex cell per particle: the id dataset): without it
   // the XDMF 3 library (ParaView's Xdmf3 reader) makes no cells, and only Point Gaussian would
@@ -116,7 +96,7 @@ std::string xdmf_box_text(const Snapshot& s) {
   const Vec3 L = s.box.lengths();
   std::ostringstream o;
   o << header() << "    <Grid Name=\"box\" GridType=\"Uniform\">\n"
-    << "      <Time Value=\"" << num(s.time) << "\"/>\n"
+    << "      <Time Value=\"" << xml::num(s.time) << "\"/>\n"
     << "      <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
     << "        <DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
     << "      </Topology>\n"
@@ -125,7 +105,7 @@ std::string xdmf_box_text(const Snapshot& s) {
   const double x = L.x, y = L.y, z = L.z;
   const double corners[8][3] = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0},
                                 {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
-  for (const auto& c : corners) o << "          " << num(c[0]) << " " << num(c[1]) << " " << num(c[2]) << "\n";
+  for (const auto& c : corners) o << "          " << xml::num(c[0]) << " " << xml::num(c[1]) << " " << xml::num(c[2]) << "\n";
   o << "        </DataItem>\n"
     << "      </Geometry>\n"
     << "    </Grid>\n"
