@@ -507,7 +507,7 @@ TEST(SnapshotIO, WrittenFileFollowsTheContract) {
     EXPECT_EQ(H5Tget_class(t), cls) << name;
     EXPECT_EQ(H5Tget_size(t), size) << name;
     const hid_t sp = H5Dget_space(ds);
-    hsize_t dims[2] = {0, 0};
+    hsize_t dims[H5S_MAX_RANK] = {};  // any rank: position/value is (1, N, 3)
     const int r = H5Sget_simple_extent_dims(sp, dims, nullptr);
     H5Sclose(sp);
     H5Tclose(t);
