@@ -205,7 +205,7 @@ void create(const std::string& path, const Snapshot& s) {
 
 std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, const std::vector<double>& times) {
   const std::string f = xml::escape(h5_file);
-  const std::string N = std::to_string(n), T = std::to_string(times.size());
+  const std::string N = std::to_string(n);
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -213,14 +213,6 @@ std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, cons
     << "  <Domain>\n"
     << "    <Information Name=\"format\" Value=\"granmix-trajectory 1\"/>\n"
     << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  // frame k of a (T, N, 3) dataset
-  auto slab = [&](std::size_t k, const char* dataset) {
-    o << "          <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << N << " 3\" Type=\"HyperSlab\">\n"
-      << "            <DataItem Dimensions=\"3 3\" Format=\"XML\">" << k << " 0 0 1 1 1 1 " << N << " 3</DataItem>\n"
-      << "            <DataItem Dimensions=\"" << T << " " << N << " 3\" NumberType=\"Float\" Precision=\"8\" "
-      << "Format=\"HDF\">" << f << ":" << dataset << "</DataItem>\n"
-      << "          </DataItem>\n";
-  };
   for (std::size_t k = 0; k < times.size(); ++k) {
     o << "      <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
       << "        <Time Value=\"" << xml::num(times[k]) << "\"/>\n"
@@ -230,7 +222,7 @@ std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, cons
       << ":/particles/trajectory/id</DataItem>\n"
       << "        </Topology>\n"
       << "        <Geometry GeometryType=\"XYZ\">\n";
-    slab(k, kPosition);
+    xml::frame_item(o, "          ", f, kPosition, k, times.size(), n);
     o << "        </Geometry>\n"
       << "        <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n"
       << "          <DataItem Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << f
@@ -241,7 +233,7 @@ std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, cons
       << ":/particles/trajectory/species</DataItem>\n"
       << "        </Attribute>\n"
       << "        <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
-    slab(k, kVelocity);
+    xml::frame_item(o, "          ", f, kVelocity, k, times.size(), n);
     o << "        </Attribute>\n"
       << "      </Grid>\n";
   }

@@ -36,16 +36,6 @@ std::string xdmf_box_path_for(const std::string& h5_path) {
 
 namespace {
 
-// Frame 0 of a (1, N, 3) dataset of the snapshot (docs/format.md, version 2).
-void frame_item(std::ostringstream& o, const std::string& indent, const std::string& n, const std::string& file,
-                const char* dataset) {
-  o << indent << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"" << n << " 3\" Type=\"HyperSlab\">\n"
-    << indent << "  <DataItem Dimensions=\"3 3\" Format=\"XML\">0 0 0 1 1 1 1 " << n << " 3</DataItem>\n"
-    << indent << "  <DataItem Dimensions=\"1 " << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file
-    << ":" << dataset << "</DataItem>\n"
-    << indent << "</DataItem>\n";
-}
-
 std::string header() {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
          "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -73,7 +63,7 @@ std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
   hdf_item(o, "        ", n, "Int", 8, f, "/particles/trajectory/id");
   o << "      </Topology>\n"
     << "      <Geometry GeometryType=\"XYZ\">\n";
-  frame_item(o, "        ", n, f, "/particles/trajectory/position/value");
+  xml::frame_item(o, "        ", f, "/particles/trajectory/position/value", 0, 1, s.size());
   o << "      </Geometry>\n"
     << "      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n";
   hdf_item(o, "        ", n, "Float", 8, f, "/particles/trajectory/radius");
@@ -83,7 +73,7 @@ std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
   o << "      </Attribute>\n";
   if (!s.velocity.empty()) {
     o << "      <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
-    frame_item(o, "        ", n, f, "/particles/trajectory/velocity/value");
+    xml::frame_item(o, "        ", f, "/particles/trajectory/velocity/value", 0, 1, s.size());
     o << "      </Attribute>\n";
   }
   o << "    </Grid>\n"

@@ -86,8 +86,12 @@ TEST(Trajectory, FramesAppendAndReadBack) {
   const std::string x = slurp(d.path / "trajectory.xdmf");
   EXPECT_EQ(count(x, "<Grid Name=\"frame "), 3u);
   EXPECT_EQ(count(x, "Hexahedron"), 0u);
-  EXPECT_NE(x.find("<DataItem Dimensions=\"3 3\" Format=\"XML\">2 0 0 1 1 1 1 2 3</DataItem>"), std::string::npos);
-  EXPECT_NE(x.find("Dimensions=\"3 2 3\""), std::string::npos);
+  // frame 2 of the (3, 2, 3) datasets by XDMF 3's dataspace selection start:stride:count:dataspace
+  EXPECT_NE(x.find("<DataItem Dimensions=\"2 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+                   "trajectory.h5:/particles/trajectory/position/value|2 0 0:1 1 1:1 2 3:3 2 3</DataItem>"),
+            std::string::npos);
+  EXPECT_EQ(count(x, "|2 0 0:1 1 1:1 2 3:3 2 3</DataItem>"), 2u);  // position and velocity
+  EXPECT_EQ(count(x, "HyperSlab"), 0u);
   const std::string b = slurp(d.path / "trajectory_box.xdmf");
   EXPECT_EQ(count(b, "Hexahedron"), 3u);
 }

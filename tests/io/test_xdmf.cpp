@@ -154,19 +154,14 @@ void check_item(const std::vector<Element>& els, int parent, const std::string& 
   EXPECT_EQ(els[d].text, ref);
 }
 
-// A HyperSlab DataItem under `parent`: frame 0 of the (1, n, 3) dataset `ref`.
-void check_slab(const std::vector<Element>& els, int parent, const std::string& n, const std::string& ref) {
+// The DataItem under `parent` of the single frame of the (1, n, 3) dataset `ref`: the dataset
+// itself as n x 3 values (no XDMF 2 HyperSlab: ParaView's Xdmf3 reader reads that as 0 points).
+void check_frame(const std::vector<Element>& els, int parent, const std::string& n, const std::string& ref) {
   const int d = child(els, parent, "DataItem");
   ASSERT_GE(d, 0);
-  EXPECT_EQ(els[d].attrs.at("ItemType"), "HyperSlab");
-  EXPECT_EQ(els[d].attrs.at("Dimensions"), n + " 3");
-  ASSERT_EQ(els[d].children.size(), 2u);
-  const Element& sel = els[els[d].children[0]];
-  EXPECT_EQ(sel.text, "0 0 0 1 1 1 1 " + n + " 3");  // start, stride, count
-  const Element& data = els[els[d].children[1]];
-  EXPECT_EQ(data.attrs.at("Dimensions"), "1 " + n + " 3");
-  EXPECT_EQ(data.attrs.at("Format"), "HDF");
-  EXPECT_EQ(data.text, ref);
+  EXPECT_EQ(els[d].attrs.count("ItemType"), 0u);
+  EXPECT_EQ(els[d].children.size(), 0u);
+  check_item(els, parent, n + " 3", "Float", "8", ref);
 }
 
 }  // namespace
@@ -202,7 +197,7 @@ TEST(Xdmf, TextHasTheDimensionsAndDatasetPaths) {
   const int geo = child(els, g, "Geometry");
   ASSERT_GE(geo, 0);
   EXPECT_EQ(els[geo].attrs.at("GeometryType"), "XYZ");
-  check_slab(els, geo, "3", "state_nu0.8200.h5:/particles/trajectory/position/value");
+  check_frame(els, geo, "3", "state_nu0.8200.h5:/particles/trajectory/position/value");
 
   const int r = attribute_named(els, g, "radius");
   ASSERT_GE(r, 0);
@@ -218,7 +213,7 @@ TEST(Xdmf, TextHasTheDimensionsAndDatasetPaths) {
   const int v = attribute_named(els, g, "velocity");
   ASSERT_GE(v, 0);
   EXPECT_EQ(els[v].attrs.at("AttributeType"), "Vector");
-  check_slab(els, v, "3", "state_nu0.8200.h5:/particles/trajectory/velocity/value");
+  check_frame(els, v, "3", "state_nu0.8200.h5:/particles/trajectory/velocity/value");
 
   // the box is not in the particles' file (a glyph filter would draw its corners)
   EXPECT_LT(grid_named(els, "box"), 0);

@@ -12,6 +12,8 @@ repository.
 2. Checks that README.md and docs/*.md name no path outside the repository: no `../shared`
    (or any `../` that climbs out of the repository from the file's folder) and no absolute
    path of a machine (/work/, /home/, /root/; a scratch /tmp/ in an example command is fine).
+3. Checks that no text file of the repository (docs, sources, scripts, configurations) holds a
+   merge-conflict marker line (`<<<<<<< `, `=======`, `>>>>>>> `) left by a merge.
 Exit status 1 with every problem listed."""
 import csv
 import glob
@@ -72,6 +74,28 @@ def outside_paths(repo):
     return problems
 
 
+TEXT_SUFFIXES = (".md", ".cpp", ".hpp", ".h", ".py", ".toml", ".txt", ".cmake", ".sh", ".ipynb", ".in", ".json", ".csv")
+
+
+def conflict_markers(repo):
+    problems = []
+    marker = re.compile(r"^(<{7} |={7}$|>{7} )")
+    for root, dirs, files in os.walk(repo):
+        dirs[:] = [d for d in dirs if d not in (".git", "build") and not d.startswith("build-")]
+        for name in files:
+            if not name.endswith(TEXT_SUFFIXES) and name not in ("setup", "run", "main", "test"):
+                continue
+            path = os.path.join(root, name)
+            try:
+                lines = open(path, encoding="utf-8").read().splitlines()
+            except (UnicodeDecodeError, OSError):
+                continue
+            for n, line in enumerate(lines, 1):
+                if marker.match(line):
+                    problems.append(f"{os.path.relpath(path, repo)}:{n}: merge-conflict marker: {line[:40]}")
+    return problems
+
+
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
@@ -98,6 +122,7 @@ def main():
                 if not covered(c, names):
                     problems.append(f"{table}: column {c} is not documented in docs/format.md")
     problems += outside_paths(repo)
+    problems += conflict_markers(repo)
     for p in problems:
         print(p)
     print(f"{len(problems)} problem(s)")
