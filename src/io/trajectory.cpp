@@ -15,7 +15,7 @@
 
 namespace fs = std::filesystem;
 
-#include "xml_text.hpp"
+#include "xdmf_grids.hpp"
 
 namespace granmix {
 namespace {
@@ -205,70 +205,21 @@ void create(const std::string& path, const Snapshot& s) {
 
 std::string trajectory_xdmf_text(const std::string& h5_file, std::size_t n, const std::vector<double>& times) {
   const std::string f = xml::escape(h5_file);
-  const std::string N = std::to_string(n);
   std::ostringstream o;
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-    << "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
-    << "  <Domain>\n"
-    << "    <Information Name=\"format\" Value=\"granmix-trajectory 1\"/>\n"
+  o << xml::header() << "    <Information Name=\"format\" Value=\"granmix-trajectory 1\"/>\n"
     << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    o << "      <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
-      << "        <Time Value=\"" << xml::num(times[k]) << "\"/>\n"
-      // the connectivity 0 ... N-1 (one vertex cell per particle) is the id dataset itself
-      << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">\n"
-      << "          <DataItem Dimensions=\"" << N << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << f
-      << ":/particles/trajectory/id</DataItem>\n"
-      << "        </Topology>\n"
-      << "        <Geometry GeometryType=\"XYZ\">\n";
-    xml::frame_item(o, "          ", f, kPosition, k, times.size(), n);
-    o << "        </Geometry>\n"
-      << "        <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-      << "          <DataItem Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << f
-      << ":/particles/trajectory/radius</DataItem>\n"
-      << "        </Attribute>\n"
-      << "        <Attribute Name=\"species\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-      << "          <DataItem Dimensions=\"" << N << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << f
-      << ":/particles/trajectory/species</DataItem>\n"
-      << "        </Attribute>\n"
-      << "        <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
-    xml::frame_item(o, "          ", f, kVelocity, k, times.size(), n);
-    o << "        </Attribute>\n"
-      << "      </Grid>\n";
-  }
-  o << "    </Grid>\n"
-    << "  </Domain>\n"
-    << "</Xdmf>\n";
+  for (std::size_t k = 0; k < times.size(); ++k)
+    xml::particle_grid(o, "      ", "frame " + std::to_string(k), f, n, times[k], k, times.size(), true);
+  o << "    </Grid>\n" << xml::footer();
   return o.str();
 }
 
 std::string trajectory_box_xdmf_text(const std::vector<double>& times, const std::vector<Vec3>& box_lengths) {
   std::ostringstream o;
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-    << "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
-    << "  <Domain>\n"
-    << "    <Grid Name=\"box\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    const Vec3 L = k < box_lengths.size() ? box_lengths[k] : Vec3{};
-    const double x = L.x, y = L.y, z = L.z;
-    const double c[8][3] = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0}, {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
-    o << "      <Grid Name=\"box " << k << "\" GridType=\"Uniform\">\n"
-      << "        <Time Value=\"" << xml::num(times[k]) << "\"/>\n"
-      << "        <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
-      << "          <DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
-      << "        </Topology>\n"
-      << "        <Geometry GeometryType=\"XYZ\">\n"
-      << "          <DataItem Dimensions=\"8 3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">";
-    for (const auto& p : c) o << " " << xml::num(p[0]) << " " << xml::num(p[1]) << " " << xml::num(p[2]);
-    o << "</DataItem>\n"
-      << "        </Geometry>\n"
-      << "      </Grid>\n";
-  }
-  o << "    </Grid>\n"
-    << "  </Domain>\n"
-    << "</Xdmf>\n";
+  o << xml::header() << "    <Grid Name=\"box\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < times.size(); ++k)
+    xml::box_grid(o, "      ", "box " + std::to_string(k), k < box_lengths.size() ? box_lengths[k] : Vec3{}, times[k]);
+  o << "    </Grid>\n" << xml::footer();
   return o.str();
 }
 
