@@ -72,6 +72,9 @@ class Driver {
   /// Isotropic deformation at volumetric true strain rate magnitude rate_v (1/s) until the
   /// volume fraction equals nu_target exactly (the last step is shortened in strain).
   void deform_to(double nu_target, double rate_v, const std::string& stage);
+  /// Deformation at the constant diagonal true strain rate `rate` (1/s) for round(duration /
+  /// dt) steps; the rate is zero again on return.
+  void strain(const Vec3& rate, double duration, const std::string& stage);
   /// Damped dynamics at constant volume until the criteria hold or max_time passes.
   RelaxResult relax_damped(const RelaxCriteria& c, const std::string& stage);
 

@@ -117,6 +117,15 @@ void Driver::run(double duration, const std::string& stage) {
   for (std::int64_t k = 0; k < n; ++k) advance(stage, double(k + 1) / double(n), k + 1 < n);
 }
 
+void Driver::strain(const Vec3& rate, double duration, const std::string& stage) {
+  sys_.stage = stage;
+  const std::int64_t n = std::int64_t(std::llround(duration / dt_));
+  sys_.box.set_strain_rate(rate);
+  for (std::int64_t k = 0; k < n; ++k) advance(stage, double(k + 1) / double(n), k + 1 < n);
+  sys_.box.set_isotropic_strain_rate(0.0);
+  stepper_->reset();
+}
+
 void Driver::deform_to(double nu_target, double rate_v, const std::string& stage) {
   sys_.stage = stage;
   if (!(rate_v > 0)) throw std::invalid_argument("deform_to: rate must be > 0");

@@ -45,6 +45,7 @@ const std::vector<Cmd>& snapshot_commands() {
       {"certify", "--polish", "", "--linear-solver nope", "nope"},
       {"modulus", "", "", "--method nope", "nope"},
       {"export-lammps", "--out", "", "", ""},
+      {"load", "--out", "--path uniaxial --strain 1e-4", "--path uniaxial --strain 1e-4 --rate -1", "-1"},
   };
   return c;
 }
