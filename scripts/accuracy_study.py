@@ -17,23 +17,21 @@ difference of the means, with the two standard errors combined.
         [--seeds 10] [--jobs 2] [--bin build/release/granmix] [--report-only]
         [--csv docs/data/accuracy/trade.csv]
 
-Resumable: a run whose run.json exists is done and skipped; an interrupted run resumes from its
-checkpoint (granmix run on the same --out). All runs use one copy of the binary, OUT/granmix
-(made from --bin at the start; delete it to change the binary, and the runs with it). Seeds are worked through in order, every setting of
-a seed before the next seed, so an interrupted study has complete pairs. Each run uses one
-thread; --jobs runs in parallel. Progress (runs done, rate, ETA) goes to stderr and to
-OUT/study.log. The report writes CSV (one row per system, setting, value, quantity; the
-quantities averaged over the states' nu) and CSV with _by_nu (one row per nu as well).
+Resumable, on one frozen copy of the binary (scripts/study_runner.py). Seeds are worked through
+in order, every setting of a seed before the next seed, so an interrupted study has complete
+pairs. Progress (runs done, rate, ETA) goes to stderr and to OUT/study.log. The report writes
+CSV (one row per system, setting, value, quantity; the quantities averaged over the states' nu)
+and CSV with _by_nu (one row per nu as well).
 """
 import argparse
 import csv
-import json
 import math
 import os
-import shutil
-import subprocess
 import sys
-import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import study_runner  # noqa: E402
+from study_runner import mean_se, median, read_run  # noqa: E402
 
 # system -> [mixture] keys. mono: the paper's monodisperse reference (r_B = r_A); mix: the
 # smallest size ratio this study affords with 10 seeds, where dt and mass scaling matter most.
@@ -101,84 +99,13 @@ def run_dir(out, system, setting, value, seed):
     return os.path.join(out, system, run_name(setting, value), "seed%d" % seed)
 
 
-class Progress:
-    def __init__(self, out, total):
-        self.log = open(os.path.join(out, "study.log"), "a")
-        self.total, self.done, self.t0 = total, 0, time.time()
-
-    def line(self, text):
-        stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-        self.log.write("%s %s\n" % (stamp, text))
-        self.log.flush()
-        print("%s %s" % (stamp, text), file=sys.stderr, flush=True)
-
-    def finished(self, what, ran):
-        self.done += 1
-        el = time.time() - self.t0
-        rate = self.done / el if el > 0 else 0
-        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
-        self.line("%d/%d %s %s; %.2f runs/min, ETA %s" % (self.done, self.total, what, "done" if ran else "(had run)",
-                                                      rate * 60, "%.0f min" % (eta / 60) if eta == eta else "?"))
-
-
 def run_all(args):
-    os.makedirs(args.out, exist_ok=True)
-    todo = list(tasks(args.systems, args.seeds))
-    # every run of the study by one binary: a copy, so that rebuilding the tree meanwhile
-    # changes nothing (its version is in study.log and each run.json)
-    exe = os.path.join(args.out, "granmix")
-    if not os.path.exists(exe):
-        shutil.copy2(args.bin, exe)
-    prog = Progress(args.out, len(todo))
-    version = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout.strip()
-    prog.line("binary %s: %s" % (exe, version))
-    prog.line("study: %d runs (%s; seeds %s) with %d jobs" % (len(todo), ",".join(args.systems),
-                                                               ",".join(map(str, args.seeds)), args.jobs))
-    running = []
-    failures = 0
-    while todo or running:
-        while todo and len(running) < args.jobs:
-            system, seed, setting, section, key, value = todo.pop(0)
-            d = run_dir(args.out, system, setting, value, seed)
-            what = "%s %s seed %d" % (system, run_name(setting, value), seed)
-            if os.path.exists(os.path.join(d, "run.json")):
-                prog.finished(what, False)
-                continue
-            os.makedirs(os.path.dirname(d), exist_ok=True)
-            cfg = d + ".toml"
-            with open(cfg, "w") as f:
-                f.write(config_text(system, seed, section, key, value))
-            log = open(d + ".log", "a")
-            p = subprocess.Popen([exe, "run", cfg, "--out", d, "--quiet", "--threads", "1"], stdout=log,
-                                 stderr=subprocess.STDOUT)
-            running.append((p, what, log))
-        time.sleep(0.5)
-        for item in list(running):
-            p, what, log = item
-            if p.poll() is None:
-                continue
-            running.remove(item)
-            log.close()
-            if p.returncode != 0:
-                failures += 1
-                prog.line("FAILED %s (exit %d; see its .log)" % (what, p.returncode))
-            else:
-                prog.finished(what, True)
-    return failures
-
-
-def read_run(d):
-    """{nu: row} of states.csv and the run's CPU seconds, or None when the run is not finished."""
-    rj = os.path.join(d, "run.json")
-    if not os.path.exists(rj):
-        return None
-    with open(rj) as f:
-        info = json.load(f)
-    rows = {}
-    with open(os.path.join(d, "states.csv"), newline="") as f:
-        for r in csv.DictReader(f):
-            rows[round(float(r["nu"]), 4)] = r
-    return rows, float(info.get("cpu_s") or "nan")
+    todo = []
+    for system, seed, setting, section, key, value in tasks(args.systems, args.seeds):
+        todo.append(("%s %s seed %d" % (system, run_name(setting, value), seed),
+                     run_dir(args.out, system, setting, value, seed), config_text(system, seed, section, key, value)))
+    return study_runner.run_tasks(args.out, args.bin, todo, args.jobs, "accuracy study (%s; seeds %s)" % (
+        ",".join(args.systems), ",".join(map(str, args.seeds))))
 
 
 def number(r, q):
@@ -189,26 +116,6 @@ def number(r, q):
         return float(r[q])
     except (KeyError, ValueError):
         return float("nan")
-
-
-def mean_se(xs):
-    xs = [x for x in xs if x == x]
-    n = len(xs)
-    if n == 0:
-        return float("nan"), float("nan"), 0
-    m = sum(xs) / n
-    if n < 2:
-        return m, float("nan"), n
-    var = sum((x - m) ** 2 for x in xs) / (n - 1)
-    return m, math.sqrt(var / n), n
-
-
-def median(xs):
-    xs = sorted(x for x in xs if x == x)
-    if not xs:
-        return float("nan")
-    k = len(xs) // 2
-    return xs[k] if len(xs) % 2 else 0.5 * (xs[k - 1] + xs[k])
 
 
 ABSOLUTE = ("rattler_fraction",)  # fractions that may be 0: their shift is x - x_ref
@@ -328,8 +235,6 @@ def main():
     args.seeds = list(range(1, args.seeds + 1))
     failures = 0
     if not args.report_only:
-        if not os.access(args.bin, os.X_OK):
-            sys.exit("accuracy_study: no granmix binary at %s (build it, or give --bin)" % args.bin)
         failures = run_all(args)
     report(args)
     sys.exit(1 if failures else 0)
