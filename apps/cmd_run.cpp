@@ -32,17 +32,18 @@ std::string self_exe() {
   return p.string();
 }
 
-/// One line per state, headed by the states.csv names of its columns (r_B/r_A is size_ratio);
+/// One line per state, headed by the states.csv names of its columns (r_B/r_A is size_ratio, X_S
+/// x_s: the actual ones, after the rounding of n_b);
 /// K and K_beta1 by the method in the last column (protocol.bulk_modulus), K_beta1_linear the
 /// linear-response K_beta1 (when computed).
 void print_table(const std::vector<nlohmann::json>& rows) {
-  std::printf("%9s %6s %7s %6s %7s %7s %8s %9s %9s %14s %7s %s\n", "N_B_total", "seed", "r_B/r_A", "nu", "C_star",
-              "nu_star", "p", "K", "K_beta1", "K_beta1_linear", "nu_c", "K_method");
+  std::printf("%9s %6s %7s %6s %6s %7s %7s %8s %9s %9s %14s %7s %s\n", "N_B_total", "seed", "r_B/r_A", "X_S", "nu",
+              "C_star", "nu_star", "p", "K", "K_beta1", "K_beta1_linear", "nu_c", "K_method");
   for (const auto& r : rows) {
     auto g = [&](const char* k) { return r.contains(k) && r[k].is_number() ? r[k].get<double>() : NAN; };
     const std::string method = r.contains("K_method") && r["K_method"].is_string() ? r["K_method"].get<std::string>() : "-";
-    std::printf("%9.0f %6.0f %7.3f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %14.5f %7.4f %s\n", g("N_B_total"), g("seed"),
-                g("size_ratio"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1"), g("K_beta1_linear"),
+    std::printf("%9.0f %6.0f %7.4f %6.4f %6.3f %7.3f %7.4f %8.5f %9.5f %9.5f %14.5f %7.4f %s\n", g("N_B_total"),
+                g("seed"), g("size_ratio"), g("x_s"), g("nu"), g("C_star"), g("nu_star"), g("p"), g("K"), g("K_beta1"), g("K_beta1_linear"),
                 g("nu_c"), method.c_str());
   }
 }
@@ -88,7 +89,7 @@ Register reg_run("run", "The paper's protocol for one mixture (resumes an interr
   };
 }, 40);
 
-Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep]; resumable", [](CLI::App& app) {
+Register reg_sweep("sweep", "Run the protocol for every point (n_b, or the keys of sweep.grid or sweep.points) and seed of [sweep]; resumable", [](CLI::App& app) {
   auto o = add_common_options(app, "TOML configuration with a [sweep] section");
   auto combine = std::make_shared<bool>(false);
   auto rerun = std::make_shared<bool>(false);
@@ -101,7 +102,8 @@ Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep
                          "DIR.stale-<time> (not deleted) and run again (default: an error naming the differing keys)");
   r->excludes(c);
   auto* l = app.add_flag("--list", *list,
-                         "start no run: print the grid, one line per run: INDEX DIR n_b=N seed=S status=finished|partial|todo");
+                         "start no run: print the grid, one line per run: INDEX DIR [KEY=VALUE...] n_b=N seed=S "
+                         "status=finished|partial|todo (KEY=VALUE: the point's keys of sweep.grid or sweep.points)");
   l->excludes(c)->excludes(r);
   app.add_option("--point", *point,
                  "run only the grid point INDEX (0-based, as --list numbers them; a Slurm array task: "
@@ -117,18 +119,19 @@ Register reg_sweep("sweep", "Run the protocol for every n_b (and seed) of [sweep
     ro.rerun_changed = *rerun;
     const RunConfig cfg = load_config(o->cfg, Check::sweep);
     if (*list) {
-      for (const auto& p : sweep_grid(cfg, o->out))
-        std::printf("%zu %s n_b=%d seed=%llu status=%s\n", p.index, p.dir.c_str(), p.n_b,
+      for (const auto& p : sweep_grid(cfg, o->out)) {
+        std::string keys;  // a grid of sweep.n_b: n_b alone, as before sweep.grid existed
+        if (!cfg.sweep.n_b_grid())
+          for (const auto& x : p.settings) keys += x.key + "=" + x.value + " ";
+        std::printf("%zu %s %sn_b=%d seed=%llu status=%s\n", p.index, p.dir.c_str(), keys.c_str(), p.n_b,
                     (unsigned long long)p.seed, sweep_point_status(p).c_str());
+      }
       return;
     }
     if (app.count("--point")) {
       const auto grid = sweep_grid(cfg, o->out);
       if (*point < grid.size()) {  // the memory of this one run (run_sweep_point names a wrong index)
-        RunConfig one = cfg;
-        one.mixture.n_b = grid[*point].n_b;
-        one.mixture.seed = grid[*point].seed;
-        check_memory(one, Check::run);
+        check_memory(sweep_point_config(cfg, grid[*point]), Check::run);
       }
       const auto rows = run_sweep_point(cfg, o->out, self_exe(), *point, ro);
       finish(rows, grid[*point].dir);

@@ -1,7 +1,8 @@
 #!/bin/bash
 # One grid point of a granmix sweep per task of a Slurm job array: task I runs
 #   granmix sweep CONFIG --out OUT --point I
-# which resumes the point's run directory OUT/runs/nb<N_B>_seed<SEED> when an earlier task was
+# which resumes the point's run directory (OUT/runs/nb<N_B>_seed<SEED>, or named by the keys of
+# sweep.grid / sweep.points: OUT/runs/x_s0.1_seed<SEED>) when an earlier task was
 # killed, and does nothing when it is finished. submit.sh submits it with the right --array.
 #   sbatch --array=0-3 [--cpus-per-task=N] sweep_array.sbatch CONFIG OUT
 # The granmix executable: $GRANMIX, else `granmix` on PATH. With --cpus-per-task the run gets

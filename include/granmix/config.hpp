@@ -3,7 +3,9 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -17,8 +19,18 @@ struct MixtureConfig {
   double phi = 0.05;       ///< V_B / V_A (Eq. phidefn)
   double r_a = 1.5e-3;     ///< m
   std::uint64_t seed = 1;
+  // ---- mixture by (delta, X_S) ----
+  /// mixture.size_ratio as given (delta = r_B / r_A, the target), NaN when not given. Given, it
+  /// replaces mixture.n_b: n_b = round(phi n_a / delta^3) (derive_mixture), and the actual
+  /// size_ratio() differs from it by the rounding of n_b.
+  double given_size_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// mixture.x_s as given (X_S = V_B / (V_A + V_B)), NaN when not given. Given, it replaces
+  /// mixture.phi: phi = X_S / (1 - X_S) (exact: the rounding of n_b goes into r_B, not V_B).
+  double given_x_s = std::numeric_limits<double>::quiet_NaN();
+  // ---- end mixture by (delta, X_S) ----
   double size_ratio() const;  ///< r_B / r_A = (phi n_a / n_b)^(1/3)
   double beta() const { return double(n_b) / (double(n_a) + double(n_b)); }
+  double x_s() const { return phi / (1.0 + phi); }  ///< X_S = V_B / (V_A + V_B) = phi / (1 + phi)
 };
 
 struct ProtocolConfig {
@@ -81,6 +93,15 @@ struct SweepConfig {
   /// "longest-first" (best use of the cores when all runs finish) or "shortest-first" (the
   /// most finished runs when time is short).
   std::string order = "longest-first";
+  // ---- sweeps over any keys ----
+  /// sweep.grid: each swept key ("mixture.x_s") with its values as TOML text ("0.1"), in the
+  /// order written; the runs are their product (the last key varying fastest) times the seeds.
+  std::vector<std::pair<std::string, std::vector<std::string>>> grid;
+  /// sweep.points: an explicit list of points, each its keys with their values (TOML text).
+  std::vector<std::vector<std::pair<std::string, std::string>>> points;
+  /// The grid is sweep.n_b (and the seeds), as before sweep.grid and sweep.points existed.
+  bool n_b_grid() const { return grid.empty() && points.empty(); }
+  // ---- end sweeps over any keys ----
 };
 
 struct RunConfig {
@@ -121,6 +142,32 @@ void validate_sweep(const RunConfig& c);
 /// The same as validate_run (the name from before run and sweep were validated apart).
 inline void validate(const RunConfig& c) { validate_run(c); }
 
+// ---- mixture by (delta, X_S) ----
+/// Sets mixture.phi from mixture.x_s and mixture.n_b = round(phi n_a / size_ratio^3) from
+/// mixture.size_ratio when they are given (no-op otherwise). Throws std::invalid_argument when
+/// the derived n_b is outside [1, kMaxParticles - n_a], naming the keys. parse_config calls it.
+void derive_mixture(RunConfig& c);
+// ---- end mixture by (delta, X_S) ----
+
+// ---- sweeps over any keys ----
+/// One key of one sweep point: its full name and its value as TOML text ("0.25", "\"hertz\"").
+struct SweepSetting {
+  std::string key, value;
+};
+using SweepSettings = std::vector<SweepSetting>;
+/// The points of [sweep] without the seeds: the product of sweep.grid, the list sweep.points,
+/// or (neither given) {mixture.n_b = each of sweep.n_b}.
+std::vector<SweepSettings> sweep_settings(const SweepConfig& s);
+/// c with the settings of one point: each key's value replaces the file's (a point's
+/// mixture.n_b replaces a mixture.size_ratio of the file and vice versa, as mixture.phi and
+/// mixture.x_s do), then derive_mixture. Throws std::invalid_argument naming the key: unknown,
+/// not sweepable (a [sweep] key, mixture.seed: sweep.seeds, a list), a value of the wrong type
+/// or range, or both ways of one quantity in one point.
+RunConfig with_settings(const RunConfig& c, const SweepSettings& s);
+/// "mixture.size_ratio = 0.25, mixture.x_s = 0.1"
+std::string settings_text(const SweepSettings& s);
+// ---- end sweeps over any keys ----
+
 /// The keys whose values differ between a and b ("protocol.nu_states"), in config_keys() order;
 /// with_sweep = false leaves the [sweep] keys out (what identifies one run).
 std::vector<std::string> differing_keys(const RunConfig& a, const RunConfig& b, bool with_sweep = true);
@@ -146,6 +193,8 @@ struct ConfigKey {
   std::int64_t ilo = 0, ihi = 0;
   std::vector<std::string> choices;  ///< string: the allowed values
   std::size_t max_entries = 0;       ///< lists: 1 to max_entries entries, no two equal
+  /// number: NaN means "not given" (written by to_toml only when given)
+  bool optional = false;
   /// numbers: entries must also differ when written with this many decimals (-1: no rule)
   int distinct_decimals = -1;
   const char* unit;     ///< "m", "kg/s", "t_c(AA)" (contact duration of two coarse spheres), "" for none

@@ -53,15 +53,20 @@ struct RunOptions {
 /// computed again. A start that fails before any work leaves no file behind.
 std::vector<nlohmann::json> run_protocol(const RunConfig& cfg, const std::string& outdir, const RunOptions& opt = {});
 
-/// One run of a sweep's grid: its index (0, 1, ...: n_b in the order of sweep.n_b, and for each
-/// n_b the seeds in the order of sweep.seeds), its mixture and its run directory
-/// OUT/runs/nb<N_B>_seed<SEED>.
+/// One run of a sweep's grid: its index (0, 1, ...: the points in the order of sweep_settings
+/// (n_b in the order of sweep.n_b), and for each point the seeds in the order of sweep.seeds),
+/// its mixture and its run directory: OUT/runs/nb<N_B>_seed<SEED> for a grid of sweep.n_b,
+/// OUT/runs/<name><value>_..._seed<SEED> (each swept key by its name, sweep_dir_name) otherwise.
 struct SweepPoint {
   std::size_t index;
-  int n_b;
+  int n_b;             ///< the run's N_B (given or derived from the point's keys)
   std::uint64_t seed;
   std::string dir;
+  SweepSettings settings;  ///< the point's keys (mixture.n_b = N for a grid of sweep.n_b)
+  std::size_t particles = 0;  ///< N_A + N_B of the run (the cost order)
 };
+/// The configuration the sweep gives the run of point p (with_settings and the seed).
+RunConfig sweep_point_config(const RunConfig& cfg, const SweepPoint& p);
 /// The grid of cfg.sweep with the run directories under outdir.
 std::vector<SweepPoint> sweep_grid(const RunConfig& cfg, const std::string& outdir);
 /// "finished" (run_is_finished), "partial" (run_has_results) or "todo".

@@ -3,6 +3,7 @@
 #include "granmix/contact_law.hpp"
 #include "granmix/detector.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <utility>
 
 #include <toml++/toml.h>
 
@@ -113,6 +115,12 @@ ConfigKey numbers(const char* sec, const char* name, ConfigKey::FieldRef f, Inte
   k.distinct_decimals = distinct_decimals;
   return k;
 }
+/// A number that may be left out (NaN: not given; to_toml writes it only when given).
+ConfigKey optional_number(const char* sec, const char* name, ConfigKey::FieldRef f, Interval r, const char* meaning) {
+  ConfigKey k = number(sec, name, f, r, "", meaning);
+  k.optional = true;
+  return k;
+}
 ConfigKey choice(const char* sec, const char* name, ConfigKey::FieldRef f, std::vector<std::string> choices,
                  const char* meaning) {
   ConfigKey k = base(sec, name, Type::string, f);
@@ -136,7 +144,16 @@ std::vector<ConfigKey> make_keys() {
       integer("mixture", "n_a", GM_FIELD(mixture.n_a), 1, kMaxParticles, "N_A^T, number of coarse spheres (A)"),
       integer("mixture", "n_b", GM_FIELD(mixture.n_b), 1, kMaxParticles,
               "N_B^T, number of fine spheres (B); needs n_b >= phi n_a (r_B <= r_A)"),
-      number("mixture", "phi", GM_FIELD(mixture.phi), open(0, 1), "", "Phi = V_B / V_A, solid volume of B over A"),
+      number("mixture", "phi", GM_FIELD(mixture.phi), open_closed(0, 1000), "",
+             "Phi = V_B / V_A, solid volume of B over A"),
+      // ---- mixture by (delta, X_S) ----
+      optional_number("mixture", "size_ratio", GM_FIELD(mixture.given_size_ratio), open_closed(0, 1),
+                      "delta = r_B / r_A, in place of n_b: n_b = round(phi n_a / delta^3); the actual r_B/r_A "
+                      "after the rounding is states.csv's size_ratio"),
+      optional_number("mixture", "x_s", GM_FIELD(mixture.given_x_s), closed_open(0, 1),
+                      "X_S = V_B / (V_A + V_B), the fines' share of the solid volume, in place of phi: "
+                      "phi = X_S / (1 - X_S)"),
+      // ---- end mixture by (delta, X_S) ----
       number("mixture", "r_a", GM_FIELD(mixture.r_a), closed(1e-6, 10), "m",
              "radius of A; r_B = r_a (phi n_a / n_b)^(1/3)"),
       integer("mixture", "seed", GM_FIELD(mixture.seed), 0, kInt64Max,
@@ -299,8 +316,9 @@ void check_key(const ConfigKey& k, const RunConfig& c) {
       [&](auto f) {
         auto& v = f(rc);
         using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, double>) check_number(k, v);
-        else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, std::uint64_t>) check_integer_value(k, v);
+        if constexpr (std::is_same_v<T, double>) {
+          if (!(k.optional && std::isnan(v))) check_number(k, v);
+        } else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, std::uint64_t>) check_integer_value(k, v);
         else if constexpr (std::is_same_v<T, std::string>) check_string(k, v);
         else if constexpr (std::is_same_v<T, bool>) {
         } else check_list(k, v);
@@ -401,6 +419,18 @@ void read_key(const ConfigKey& k, const toml::node& n, RunConfig& c) {
       k.field);
 }
 
+// ---- mixture by (delta, X_S) ----
+/// round(phi n_a / delta^3), or the next larger count when rounding down would make r_B > r_A
+/// (delta = 1: r_B = r_A, never above).
+double derived_n_b(const MixtureConfig& m) {
+  const double d = m.given_size_ratio;
+  const double exact = m.phi * double(m.n_a) / (d * d * d);
+  double nb = std::round(exact);
+  if (nb >= 1 && nb < exact && std::cbrt(m.phi * double(m.n_a) / nb) > 1.0) nb = std::ceil(exact);
+  return nb;
+}
+// ---- end mixture by (delta, X_S) ----
+
 /// With the mixture's n_b named `nb_key` ("mixture.n_b", or "sweep.n_b" for a grid point).
 void validate_relations(const RunConfig& c, const std::string& nb_key) {
   const auto& m = c.mixture;
@@ -408,6 +438,14 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
   if (std::int64_t(m.n_a) + std::int64_t(m.n_b) > kMaxParticles)
     bad("mixture.n_a + " + nb_key + " = " + std::to_string(std::int64_t(m.n_a) + std::int64_t(m.n_b)) +
         ": must be at most " + std::to_string(kMaxParticles) + " particles");
+  // ---- mixture by (delta, X_S): n_b and phi are the derived ones (derive_mixture) ----
+  if (!std::isnan(m.given_x_s) && m.phi != m.given_x_s / (1.0 - m.given_x_s))
+    bad("mixture.phi = " + num(m.phi) + " is not x_s / (1 - x_s) of mixture.x_s = " + num(m.given_x_s) +
+        " (derive_mixture was not called)");
+  if (!std::isnan(m.given_size_ratio) && double(m.n_b) != derived_n_b(m))
+    bad("mixture.n_b = " + std::to_string(m.n_b) + " is not round(phi n_a / size_ratio^3) = " + approx(derived_n_b(m)) +
+        " of mixture.size_ratio = " + num(m.given_size_ratio) + " (derive_mixture was not called)");
+  // ---- end ----
   const double ratio = m.size_ratio();
   if (ratio > 1.0 + 1e-12)
     bad(nb + ": gives r_B/r_A = (phi n_a / n_b)^(1/3) = " + approx(ratio) + " > 1 (needs n_b >= phi n_a = " +
@@ -504,6 +542,132 @@ std::string ascii_for_toml(const std::string& text, const std::string& origin) {
   throw std::invalid_argument(m);
 }
 
+// ---- sweeps over any keys ----
+/// The key a sweep may set: a known key outside [sweep], not mixture.seed (sweep.seeds gives
+/// the seeds) and not a list. `where` is "sweep.grid" or "sweep.points".
+const ConfigKey& sweepable_key(const std::string& full, const std::string& where) {
+  for (const auto& k : config_keys()) {
+    if (k.full_name() != full) continue;
+    if (std::string(k.section) == "sweep")
+      bad(where + ": " + full + " cannot be swept (a key of the sweep itself)");
+    if (full == "mixture.seed") bad(where + ": mixture.seed cannot be swept: sweep.seeds gives the seeds of every point");
+    if (k.type == Type::numbers || k.type == Type::integers)
+      bad(where + ": " + full + " cannot be swept (a list; sweep its entries as separate runs instead)");
+    return k;
+  }
+  bad(where + ": " + full + ": unknown key (granmix config --list shows them; write it as section.name, e.g. "
+      "mixture.x_s)");
+}
+
+/// The TOML text of a scalar value; throws naming `what` for anything else.
+std::string scalar_text(const toml::node& n, const std::string& what) {
+  if (auto i = n.value_exact<std::int64_t>()) return std::to_string(*i);
+  if (auto d = n.value_exact<double>()) return toml_float(*d);
+  if (auto b = n.value_exact<bool>()) return *b ? "true" : "false";
+  if (auto str = n.value_exact<std::string>()) return quoted(std::as_const(*str));
+  bad(what + " = " + node_text(n) + ": must be a number, an integer, a string or a boolean");
+}
+
+/// The leaves of a table as (dotted name, node), in the order written: `"mixture.x_s" = ...`
+/// and `mixture.x_s = ...` (a sub-table) name the same key.
+void leaves(const toml::table& t, const std::string& prefix, std::vector<std::pair<std::string, const toml::node*>>& out) {
+  for (auto& [name, node] : t) {
+    const std::string full = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
+    if (const toml::table* sub = node.as_table()) leaves(*sub, full, out);
+    else out.emplace_back(full, &node);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    const auto &sa = a.second->source().begin, &sb = b.second->source().begin;
+    return std::make_pair(sa.line, sa.column) < std::make_pair(sb.line, sb.column);
+  });
+}
+
+/// sweep.grid = { "mixture.x_s" = [0.1, 0.2], ... } or sweep.points = [{ ... }, ...].
+void read_sweep_table(const std::string& name, const toml::node& node, SweepConfig& sw) {
+  const std::string where = "sweep." + name;
+  if (name == "grid") {
+    const toml::table* t = node.as_table();
+    if (!t || t->empty())
+      bad(where + ": must be a table of keys with their values, e.g. grid = { \"mixture.x_s\" = [0.1, 0.2] }");
+    std::vector<std::pair<std::string, const toml::node*>> keys;
+    leaves(*t, "", keys);
+    for (auto& [key, n] : keys) {
+      sweepable_key(key, where);
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) bad(where + ": " + key + " = " + node_text(*n) + ": must be a non-empty array of values");
+      std::vector<std::string> values;
+      for (const toml::node& e : *a) {
+        std::string v = scalar_text(e, where + ": " + key + ": entry");
+        if (std::find(values.begin(), values.end(), v) != values.end())
+          bad(where + ": " + key + ": " + v + " is listed twice");
+        values.push_back(std::move(v));
+      }
+      sw.grid.emplace_back(key, std::move(values));
+    }
+    return;
+  }
+  const toml::array* a = node.as_array();
+  if (!a || a->empty())
+    bad(where + ": must be an array of points, e.g. points = [{ \"mixture.x_s\" = 0.1 }, { \"mixture.x_s\" = 0.3 }]");
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::table* t = a->get(i)->as_table();
+    const std::string here = where + ": point " + std::to_string(i);
+    if (!t || t->empty()) bad(here + ": must be a non-empty table of keys with their values");
+    std::vector<std::pair<std::string, const toml::node*>> keys;
+    leaves(*t, "", keys);
+    std::vector<std::pair<std::string, std::string>> point;
+    for (auto& [key, n] : keys) {
+      sweepable_key(key, here);
+      point.emplace_back(key, scalar_text(*n, here + ": " + key));
+    }
+    std::sort(point.begin(), point.end());
+    for (std::size_t j = 0; j < sw.points.size(); ++j) {
+      auto other = sw.points[j];
+      std::sort(other.begin(), other.end());
+      if (other == point) bad(here + " is point " + std::to_string(j) + " again");
+    }
+    // as written (the directory name and the table columns follow it)
+    point.clear();
+    for (auto& [key, n] : keys) point.emplace_back(key, scalar_text(*n, here + ": " + key));
+    sw.points.push_back(std::move(point));
+  }
+}
+
+/// The TOML text of sweep.grid / sweep.points (to_toml).
+std::string sweep_tables_toml(const SweepConfig& sw) {
+  std::string o;
+  if (!sw.grid.empty()) {
+    o += "grid = { ";
+    for (std::size_t i = 0; i < sw.grid.size(); ++i) {
+      o += (i ? ", " : "") + quoted(sw.grid[i].first) + " = [";
+      for (std::size_t j = 0; j < sw.grid[i].second.size(); ++j) o += (j ? ", " : "") + sw.grid[i].second[j];
+      o += "]";
+    }
+    o += " }\n";
+  }
+  if (!sw.points.empty()) {
+    o += "points = [\n";
+    for (const auto& p : sw.points) {
+      o += "  { ";
+      for (std::size_t j = 0; j < p.size(); ++j) o += (j ? ", " : "") + quoted(p[j].first) + " = " + p[j].second;
+      o += " },\n";
+    }
+    o += "]\n";
+  }
+  return o;
+}
+// ---- end sweeps over any keys ----
+
+// ---- mixture by (delta, X_S) ----
+/// mixture.n_b and mixture.phi hold the derived values when size_ratio and x_s are given:
+/// to_toml writes the keys given, not their derived values (n_b when neither is given).
+bool derived_key(const ConfigKey& k, const RunConfig& c) {
+  const std::string f = k.full_name();
+  return (f == "mixture.n_b" && !std::isnan(c.mixture.given_size_ratio)) ||
+         (f == "mixture.phi" && !std::isnan(c.mixture.given_x_s)) || (f == "sweep.n_b" && !c.sweep.n_b_grid());
+}
+// ---- end mixture by (delta, X_S) ----
+
 }  // namespace
 
 const std::vector<ConfigKey>& config_keys() {
@@ -542,6 +706,8 @@ std::string ConfigKey::range_text() const {
 
 std::string ConfigKey::value_text(const RunConfig& c) const {
   auto& rc = const_cast<RunConfig&>(c);
+  if (optional)
+    if (const auto* f = std::get_if<Field<double>>(&field); f && std::isnan((*f)(rc))) return "(not given)";
   std::ostringstream os;
   auto one = [&](const auto& x) {
     using T = std::decay_t<decltype(x)>;
@@ -601,6 +767,18 @@ RunConfig parse_config(const std::string& text, const std::string& origin, Check
     if (!tbl) continue;
     if (std::string(s) == "sweep") c.has_sweep_section = true;
     for (auto& [name, node] : *tbl) {
+      // ---- sweeps over any keys ----
+      if (std::string(s) == "sweep" && (name.str() == "grid" || name.str() == "points")) {
+        try {
+          read_sweep_table(std::string(name.str()), node, c.sweep);
+        } catch (const std::invalid_argument& e) {
+          std::string m = e.what();
+          m.insert(std::strlen("config: "), at(node));
+          throw std::invalid_argument(m);
+        }
+        continue;
+      }
+      // ---- end sweeps over any keys ----
       const ConfigKey* key = nullptr;
       for (const auto& k : keys)
         if (s == std::string(k.section) && name.str() == k.name) key = &k;
@@ -615,9 +793,24 @@ RunConfig parse_config(const std::string& text, const std::string& origin, Check
     }
   }
   try {
+    // ---- mixture by (delta, X_S), sweeps over any keys: one way per quantity ----
+    auto given = [&](const char* sec, const char* key) { return bool(root[sec][key]); };
+    if (given("mixture", "n_b") && given("mixture", "size_ratio"))
+      bad("mixture.n_b and mixture.size_ratio are both given: give one (size_ratio derives n_b = round(phi n_a / "
+          "size_ratio^3))");
+    if (given("mixture", "phi") && given("mixture", "x_s"))
+      bad("mixture.phi and mixture.x_s are both given: give one (x_s derives phi = x_s / (1 - x_s))");
+    if (given("sweep", "grid") && given("sweep", "points"))
+      bad("sweep.grid and sweep.points are both given: give one (a grid, or the list of its points)");
+    for (const char* g : {"grid", "points"})
+      if (given("sweep", "n_b") && given("sweep", g))
+        bad(std::string("sweep.n_b and sweep.") + g + " are both given: give one (put mixture.n_b into sweep." + g +
+            ")");
+    derive_mixture(c);
+    // ---- end ----
     // the grid of a sweep is given, not the paper's by default
-    if (check == Check::sweep && c.has_sweep_section && !root["sweep"]["n_b"])
-      bad("sweep.n_b: missing: granmix sweep needs the grid, e.g. n_b = [50, 400]");
+    if (check == Check::sweep && c.has_sweep_section && !root["sweep"]["n_b"] && c.sweep.n_b_grid())
+      bad("sweep.n_b: missing: granmix sweep needs the grid, e.g. n_b = [50, 400] (or sweep.grid, sweep.points)");
     switch (check) {
       case Check::keys: validate_keys(c); break;
       case Check::run: validate_run(c); break;
@@ -665,14 +858,119 @@ void validate_sweep(const RunConfig& c) {
   if (!c.has_sweep_section)
     bad("[sweep]: missing: granmix sweep needs a [sweep] table with the grid, e.g. n_b = [50, 400] (an empty grid "
         "would run the paper's)");
-  // every run of the grid as the sweep writes it (sweep.cpp: mixture.n_b and seed replaced)
-  RunConfig run = c;
-  run.mixture.seed = c.sweep.seeds.front();
-  for (int nb : c.sweep.n_b) {
-    run.mixture.n_b = nb;
-    validate_relations(run, "sweep.n_b");
+  // every run of the grid as the sweep writes it (sweep.cpp: the point's keys and the seed replaced)
+  RunConfig base = c;
+  base.mixture.seed = c.sweep.seeds.front();
+  // ---- sweeps over any keys ----
+  const auto points = sweep_settings(c.sweep);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (c.sweep.n_b_grid()) {
+      validate_relations(with_settings(base, points[i]), "sweep.n_b");
+      continue;
+    }
+    const std::string which = "sweep point " + std::to_string(i) + " (" + settings_text(points[i]) + "): ";
+    try {
+      const RunConfig run = with_settings(base, points[i]);
+      validate_keys(run);
+      validate_relations(run, "mixture.n_b");
+    } catch (const std::invalid_argument& e) {
+      std::string m = e.what();
+      m.insert(std::strlen("config: "), which);
+      throw std::invalid_argument(m);
+    }
+  }
+  // ---- end sweeps over any keys ----
+}
+
+// ---- mixture by (delta, X_S) ----
+void derive_mixture(RunConfig& c) {
+  auto& m = c.mixture;
+  if (!std::isnan(m.given_x_s)) {
+    const double x = m.given_x_s;
+    if (!(x > 0))
+      bad("mixture.x_s = " + num(x) + ": no fines (phi = 0); a mixture needs X_S > 0 (at least one fine sphere)");
+    const double phi = x / (1.0 - x);
+    if (!(phi <= 1000))
+      bad("mixture.x_s = " + num(x) + ": gives phi = x_s / (1 - x_s) = " + approx(phi) +
+          ", above mixture.phi's range (0, 1000]: x_s must be at most 0.999");
+    m.phi = phi;
+  }
+  if (!std::isnan(m.given_size_ratio)) {
+    const std::string from = "mixture.size_ratio = " + num(m.given_size_ratio) + " with " +
+                             (std::isnan(m.given_x_s) ? "mixture.phi = " + num(m.phi) : "mixture.x_s = " + num(m.given_x_s)) +
+                             " and mixture.n_a = " + std::to_string(m.n_a);
+    const double nb = derived_n_b(m);
+    if (!(nb >= 1))
+      bad(from + " gives n_b = round(phi n_a / size_ratio^3) = " + approx(nb) +
+          ": needs at least 1 fine sphere (raise phi (x_s) or n_a, or lower size_ratio)");
+    if (!(nb + double(m.n_a) <= double(kMaxParticles)))
+      bad(from + " gives n_b = round(phi n_a / size_ratio^3) = " + approx(nb) + ": mixture.n_a + n_b must be at most " +
+          std::to_string(kMaxParticles) + " particles (raise size_ratio, or lower phi (x_s) or n_a)");
+    m.n_b = int(nb);
   }
 }
+// ---- end mixture by (delta, X_S) ----
+
+// ---- sweeps over any keys ----
+std::vector<SweepSettings> sweep_settings(const SweepConfig& s) {
+  std::vector<SweepSettings> out;
+  if (!s.points.empty()) {
+    for (const auto& p : s.points) {
+      SweepSettings one;
+      for (const auto& [k, v] : p) one.push_back({k, v});
+      out.push_back(std::move(one));
+    }
+    return out;
+  }
+  if (s.grid.empty()) {
+    for (int nb : s.n_b) out.push_back({{"mixture.n_b", std::to_string(nb)}});
+    return out;
+  }
+  // the product, the last key varying fastest
+  std::vector<std::size_t> at(s.grid.size(), 0);
+  for (;;) {
+    SweepSettings one;
+    for (std::size_t i = 0; i < s.grid.size(); ++i) one.push_back({s.grid[i].first, s.grid[i].second[at[i]]});
+    out.push_back(std::move(one));
+    std::size_t i = s.grid.size();
+    while (i > 0 && ++at[i - 1] == s.grid[i - 1].second.size()) at[--i] = 0;
+    if (i == 0) break;
+  }
+  return out;
+}
+
+std::string settings_text(const SweepSettings& s) {
+  std::string t;
+  for (const auto& x : s) t += (t.empty() ? "" : ", ") + x.key + " = " + x.value;
+  return t;
+}
+
+RunConfig with_settings(const RunConfig& c, const SweepSettings& s) {
+  RunConfig r = c;
+  std::set<std::string> set;
+  for (const auto& x : s) {
+    const ConfigKey& k = sweepable_key(x.key, "sweep");
+    if (!set.insert(x.key).second) bad("sweep: " + x.key + " is set twice in one point");
+    toml::table t;
+    try {
+      t = toml::parse("v = " + x.value);
+    } catch (const toml::parse_error&) {
+      bad("sweep: " + x.key + " = " + x.value + ": not a TOML value");
+    }
+    read_key(k, *t.get("v"), r);
+  }
+  auto both = [&](const char* a, const char* b) {
+    if (set.count(a) && set.count(b)) bad(std::string("sweep: ") + a + " and " + b + " are both set in one point: set one");
+  };
+  both("mixture.n_b", "mixture.size_ratio");
+  both("mixture.phi", "mixture.x_s");
+  // a point's way of giving a quantity replaces the file's
+  if (set.count("mixture.n_b")) r.mixture.given_size_ratio = std::numeric_limits<double>::quiet_NaN();
+  if (set.count("mixture.phi")) r.mixture.given_x_s = std::numeric_limits<double>::quiet_NaN();
+  derive_mixture(r);
+  return r;
+}
+// ---- end sweeps over any keys ----
 
 std::string to_toml(const RunConfig& c) {
   std::string o;
@@ -682,8 +980,13 @@ std::string to_toml(const RunConfig& c) {
       o += std::string(section ? "\n" : "") + "[" + k.section + "]\n";
       section = k.section;
     }
-    o += std::string(k.name) + " = " + k.value_text(c) + "\n";
+    // ---- mixture by (delta, X_S), sweeps over any keys: the keys given, not derived ones ----
+    const bool unset = k.optional && k.value_text(c) == "(not given)";
+    if (!unset && !derived_key(k, c)) o += std::string(k.name) + " = " + k.value_text(c) + "\n";
+    // ---- end ----
   }
+  // sweep.grid, sweep.points at the end of [sweep] (the last section)
+  if (section && std::strcmp(section, "sweep") == 0) o += sweep_tables_toml(c.sweep);
   return o;
 }
 

@@ -53,11 +53,7 @@ void check_memory(const RunConfig& c, Check check, const MemoryLimit& limit) {
   }
   // the sweep runs its jobs at once: the largest of them may run together
   std::vector<std::uint64_t> need;
-  for (int nb : c.sweep.n_b) {
-    MixtureConfig m = c.mixture;
-    m.n_b = nb;
-    need.push_back(estimated_run_bytes(m));
-  }
+  for (const auto& point : sweep_settings(c.sweep)) need.push_back(estimated_run_bytes(with_settings(c, point).mixture));
   std::sort(need.begin(), need.end(), std::greater<>());
   const std::size_t together = std::min<std::size_t>(need.size(), std::size_t(std::max(c.sweep.jobs, 1)));
   std::uint64_t sum = 0;
@@ -66,7 +62,7 @@ void check_memory(const RunConfig& c, Check check, const MemoryLimit& limit) {
     throw std::invalid_argument("config: sweep: the " + std::to_string(together) +
                                 " largest runs of the grid at once (sweep.jobs = " + std::to_string(c.sweep.jobs) +
                                 ") need about " + gb(sum) + " of memory, more than the " + gb(available) + " of " +
-                                limit.what + ": lower sweep.jobs or the largest sweep.n_b");
+                                limit.what + (c.sweep.n_b_grid() ? ": lower sweep.jobs or the largest sweep.n_b" : ": lower sweep.jobs or the largest points"));
 }
 
 Snapshot make_random_gas(const MixtureConfig& m, const Material& mat, double nu_init, double speed) {

@@ -215,11 +215,36 @@ void add_mixture_columns(const MixtureConfig& M, double nu, const json& unloaded
   row["beta"] = M.beta();
   row["size_ratio"] = M.size_ratio();
   row["seed"] = M.seed;
+  // ---- mixture by (delta, X_S): the actual X_S, and the targets when given ----
+  row["x_s"] = M.x_s();
+  if (!std::isnan(M.given_size_ratio)) row["size_ratio_given"] = M.given_size_ratio;
+  if (!std::isnan(M.given_x_s)) row["x_s_given"] = M.given_x_s;
+  // ---- end ----
   row["nu_nominal"] = nu;
   row["nu_c"] = unloaded["nu_c"];
   row["nu_c_fit"] = unloaded["nu_c_fit"];
   if (unloaded.contains("nu_c_note")) row["nu_c_note"] = unloaded["nu_c_note"];
 }
+
+// ---- mixture by (delta, X_S) ----
+/// The mixture as run: N_A, N_B, phi, the actual r_B/r_A and X_S, and the targets given
+/// (mixture.size_ratio, mixture.x_s; null when not given).
+json mixture_json(const MixtureConfig& M) {
+  auto given = [](double x) { return std::isnan(x) ? json(nullptr) : json(x); };
+  return {{"n_a", M.n_a}, {"n_b", M.n_b}, {"phi", M.phi}, {"size_ratio", M.size_ratio()}, {"x_s", M.x_s()},
+          {"size_ratio_given", given(M.given_size_ratio)}, {"x_s_given", given(M.given_x_s)}};
+}
+/// "n_b = 53 from mixture.size_ratio = 0.25 (actual r_B/r_A = 0.2502), X_S = 0.1": what a
+/// mixture given by (delta, X_S) became after the rounding of n_b; empty when neither is given.
+std::string derived_mixture_text(const MixtureConfig& M) {
+  if (std::isnan(M.given_size_ratio) && std::isnan(M.given_x_s)) return "";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "n_a = %d, n_b = %d, phi = %.6g: r_B/r_A = %.6g%s, X_S = %.6g%s", M.n_a, M.n_b, M.phi,
+                M.size_ratio(), std::isnan(M.given_size_ratio) ? "" : (" (mixture.size_ratio = " + gtext(M.given_size_ratio) + ")").c_str(),
+                M.x_s(), std::isnan(M.given_x_s) ? "" : (" (mixture.x_s = " + gtext(M.given_x_s) + ")").c_str());
+  return buf;
+}
+// ---- end mixture by (delta, X_S) ----
 
 /// Writes the finished state: its snapshot (the row's numbers and flags as attributes), the
 /// XDMF beside it so that ParaView opens it, and last its row (state_<tag>.json).
@@ -317,6 +342,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     else
       log.line("granmix: " + label + " starting " + outdir + ": " + std::to_string(M.n_a + M.n_b) + " particles, " +
                std::to_string(nus.size()) + " states, version " + version());
+    if (const std::string d = derived_mixture_text(M); !d.empty()) log.line("granmix: " + label + " mixture: " + d);
   }
   if (unloaded.is_null() && !all_done) {
     // ---- preparation: randomize, compress to nu_0, relax ----
@@ -366,6 +392,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
   json info{{"version", version()},
             {"config", cfg_text},
             {"seed", M.seed},
+            {"mixture", mixture_json(M)},
             {"t_c_AA", st.tc_aa},
             {"unloading", unloaded},
             {"timings_s", timings.wall_seconds()},

@@ -1,4 +1,4 @@
-// granmix sweep: one child process `granmix run` per (n_b, seed), cfg.sweep.jobs at a time,
+// granmix sweep: one child process `granmix run` per grid point and seed (sweep_grid), cfg.sweep.jobs at a time,
 // or exactly one grid point (--point I: a task of a Slurm job array, docs/cluster.md).
 // Each child checkpoints its own run directory, so killing the sweep (or one point) at any
 // moment loses at most the stage in progress of the runs it had started; a finished run
@@ -38,15 +38,56 @@ using nlohmann::json;
 
 namespace granmix {
 
+// ---- sweeps over any keys ----
+namespace {
+/// A value in a directory name: its TOML text without quotes, every character but
+/// [A-Za-z0-9.+-] as '_' ("0.25", "hertz", "1e-05").
+std::string name_value(const std::string& v) {
+  std::string out;
+  for (char ch : v) {
+    if (ch == '"') continue;
+    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' ||
+                    ch == '+' || ch == '-';
+    out += ok ? ch : '_';
+  }
+  return out;
+}
+/// The name of a swept key in a directory name: its name without the section ("x_s"), or with
+/// it ("material_law") when another section that can be swept (not [sweep]) has a key of that name.
+std::string name_key(const std::string& full) {
+  const std::string shortname = full.substr(full.find('.') + 1);
+  int same = 0;
+  for (const auto& k : config_keys()) same += shortname == k.name && std::string(k.section) != "sweep";
+  if (same <= 1) return shortname;
+  std::string s = full;
+  for (auto& ch : s) if (ch == '.') ch = '_';
+  return s;
+}
+}  // namespace
+
+RunConfig sweep_point_config(const RunConfig& cfg, const SweepPoint& p) {
+  RunConfig c = with_settings(cfg, p.settings);
+  c.mixture.seed = p.seed;
+  return c;
+}
+
 std::vector<SweepPoint> sweep_grid(const RunConfig& cfg, const std::string& outdir) {
   std::vector<SweepPoint> all;
-  for (int nb : cfg.sweep.n_b)
+  for (const auto& settings : sweep_settings(cfg.sweep)) {
+    const RunConfig point = with_settings(cfg, settings);
+    std::string stem;
+    if (cfg.sweep.n_b_grid()) stem = "nb" + std::to_string(point.mixture.n_b);
+    else
+      for (const auto& x : settings) stem += (stem.empty() ? "" : "_") + name_key(x.key) + name_value(x.value);
     for (auto seed : cfg.sweep.seeds) {
-      const std::string name = "nb" + std::to_string(nb) + "_seed" + std::to_string(seed);
-      all.push_back({all.size(), nb, seed, (fs::path(outdir) / "runs" / name).string()});
+      const std::string name = stem + "_seed" + std::to_string(seed);
+      all.push_back({all.size(), point.mixture.n_b, seed, (fs::path(outdir) / "runs" / name).string(), settings,
+                     std::size_t(point.mixture.n_a) + std::size_t(point.mixture.n_b)});
     }
+  }
   return all;
 }
+// ---- end sweeps over any keys ----
 
 std::string sweep_point_status(const SweepPoint& p) {
   if (run_is_finished(p.dir)) return "finished";
@@ -56,13 +97,15 @@ std::string sweep_point_status(const SweepPoint& p) {
 
 namespace {
 
-/// The configuration the sweep gives the run of point p: cfg with mixture.n_b and seed
-/// replaced.
-RunConfig point_config(const RunConfig& cfg, const SweepPoint& p) {
-  RunConfig c = cfg;
-  c.mixture.n_b = p.n_b;
-  c.mixture.seed = p.seed;
-  return c;
+/// A swept value in the combined table: a number as a number, a string without its quotes,
+/// a boolean as 1 or 0.
+json point_value(const std::string& v) {
+  if (v == "true") return 1.0;
+  if (v == "false") return 0.0;
+  if (!v.empty() && v.front() == '"') return v.substr(1, v.size() - 2);
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  return end && *end == '\0' ? json(d) : json(v);
 }
 
 /// Every point whose directory holds results must hold this sweep's configuration for it
@@ -73,7 +116,7 @@ void check_points(const RunConfig& cfg, const std::vector<SweepPoint>& points, c
   std::size_t n_stale = 0;
   for (const auto& p : points) {
     if (!fs::exists(p.dir) || !run_has_results(p.dir)) continue;
-    RunConfig want = point_config(cfg, p);
+    RunConfig want = sweep_point_config(cfg, p);
     want.sweep = SweepConfig{};
     const auto diff = stored_config_differences(p.dir, want);
     if (diff.empty()) continue;
@@ -148,9 +191,9 @@ class Children {
       ok ? ++done : ++failed;
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       char line[512];
-      std::snprintf(line, sizeof line, "sweep: [%zu] %s (n_b=%d seed=%llu) %s (%zu/%zu done, %.0f s elapsed)",
-                    p.index, short_dir(p).c_str(), p.n_b, (unsigned long long)p.seed,
-                    ok ? "finished" : "FAILED, see its log.txt", done + failed, todo.size(), el);
+      std::snprintf(line, sizeof line, "sweep: [%zu] %s (%s) %s (%zu/%zu done, %.0f s elapsed)", p.index,
+                    short_dir(p).c_str(), what(p).c_str(), ok ? "finished" : "FAILED, see its log.txt", done + failed,
+                    todo.size(), el);
       std::string text = line;
       if (!ok) text += "\n  " + last_log_line(p);
       event(text, true);
@@ -167,6 +210,13 @@ class Children {
     int threads = 1;    ///< what its threads file says
   };
 
+  /// "n_b=50 seed=1", or with the point's keys before: "mixture.x_s=0.1 n_b=63 seed=1"
+  std::string what(const SweepPoint& p) const {
+    std::string s;
+    if (!cfg_.sweep.n_b_grid())
+      for (const auto& x : p.settings) s += x.key + "=" + x.value + " ";
+    return s + "n_b=" + std::to_string(p.n_b) + " seed=" + std::to_string(p.seed);
+  }
   std::string short_dir(const SweepPoint& p) const { return fs::path(p.dir).lexically_relative(outdir_).string(); }
 
   /// Threads of the running jobs when no run is left to start: each takes its share of all,
@@ -186,7 +236,7 @@ class Children {
   void launch(const SweepPoint& p, int threads) {
     fs::create_directories(p.dir);
     const std::string cpath = fs::absolute(fs::path(p.dir) / "input.toml").string();
-    write_file_atomically(cpath, to_toml(point_config(cfg_, p)));
+    write_file_atomically(cpath, to_toml(sweep_point_config(cfg_, p)));
     const std::string progress = fs::absolute(fs::path(p.dir) / "progress.json").string();
     // a finished or killed run's last report is not this run's (nor a temporary a killed
     // run left while it replaced the file)
@@ -228,9 +278,7 @@ class Children {
     }
     running_[pid] = {p, "", "", threads};
     if (opt_.progress)
-      event("sweep: [" + std::to_string(p.index) + "] " + short_dir(p) + " (n_b=" + std::to_string(p.n_b) +
-                " seed=" + std::to_string(p.seed) + ") started",
-            false);
+      event("sweep: [" + std::to_string(p.index) + "] " + short_dir(p) + " (" + what(p) + ") started", false);
   }
 
   /// Reads every running job's progress.json; a line per new stage (non-terminal) or the
@@ -316,10 +364,11 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
     if (run_is_finished(p.dir)) ++finished;
     else if (!opt.combine_only) todo.push_back(p);
   }
-  // longest first: the cost grows with n_b (more particles and a smaller time step)
+  // longest first: the cost grows with n_b (more particles and a smaller time step); by the
+  // particle count N_A + N_B (the same order for a grid of sweep.n_b)
   const bool longest_first = cfg.sweep.order == "longest-first";
   std::stable_sort(todo.begin(), todo.end(), [&](const SweepPoint& a, const SweepPoint& b) {
-    return longest_first ? a.n_b > b.n_b : a.n_b < b.n_b;
+    return longest_first ? a.particles > b.particles : a.particles < b.particles;
   });
   std::fprintf(stderr, "sweep: %zu runs, %zu finished, %zu to do, %d at a time%s\n", all.size(), finished, todo.size(),
                cfg.sweep.jobs, opt.combine_only ? " (--combine-only: none started)" : "");
@@ -333,16 +382,40 @@ void run_sweep(const RunConfig& cfg, const std::string& outdir, const std::strin
       missing += (n_missing++ ? "," : "") + std::to_string(p.index);
       continue;
     }
-    for (auto& r : read_rows_csv((fs::path(p.dir) / "states.csv").string())) rows.push_back(r);
+    for (auto& r : read_rows_csv((fs::path(p.dir) / "states.csv").string())) {
+      // ---- sweeps over any keys: a column per swept key, the point's value ----
+      if (!cfg.sweep.n_b_grid()) {
+        r["sweep_point"] = double(p.index);
+        for (const auto& x : p.settings) r[x.key] = point_value(x.value);
+      }
+      rows.push_back(r);
+    }
   }
-  std::sort(rows.begin(), rows.end(), [](const json& a, const json& b) {
-    auto key = [](const json& r) {
-      return std::make_tuple(r.value("N_B_total", 0.0), r.value("seed", 0.0), -r.value("nu", 0.0));
-    };
-    return key(a) < key(b);
-  });
+  if (cfg.sweep.n_b_grid()) {
+    std::sort(rows.begin(), rows.end(), [](const json& a, const json& b) {
+      auto key = [](const json& r) {
+        return std::make_tuple(r.value("N_B_total", 0.0), r.value("seed", 0.0), -r.value("nu", 0.0));
+      };
+      return key(a) < key(b);
+    });
+  } else {
+    std::stable_sort(rows.begin(), rows.end(), [](const json& a, const json& b) {
+      return std::make_tuple(a.value("sweep_point", 0.0), -a.value("nu", 0.0)) <
+             std::make_tuple(b.value("sweep_point", 0.0), -b.value("nu", 0.0));
+    });
+  }
+  std::vector<std::string> first;
+  if (!cfg.sweep.n_b_grid()) {
+    // the run's index, then the swept keys in the order of the grid (or of the points)
+    first.push_back("sweep_point");
+    for (const auto& s : sweep_settings(cfg.sweep))
+      for (const auto& x : s)
+        if (std::find(first.begin(), first.end(), x.key) == first.end()) first.push_back(x.key);
+  }
+  for (const auto& c : state_columns()) first.push_back(c);
+  // ---- end sweeps over any keys ----
   fs::create_directories(outdir);
-  write_rows_csv((fs::path(outdir) / "states.csv").string(), rows, state_columns());
+  write_rows_csv((fs::path(outdir) / "states.csv").string(), rows, first);
   if (opt.combine_only && n_missing)
     std::fprintf(stderr, "sweep: %zu of %zu runs not finished, left out of states.csv: --point %s (a Slurm array: "
                  "sbatch --array=%s ...)\n", n_missing, all.size(), missing.c_str(), missing.c_str());

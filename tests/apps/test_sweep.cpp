@@ -412,3 +412,83 @@ TEST(Sweep, AConfigurationWithoutASweepSectionIsRefused) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("sweep.n_b: missing"), std::string::npos) << r.err;
 }
+
+namespace {
+
+// A grid over a key other than n_b: X_S at delta = 0.5 (n_b = round(phi 120 / 0.125) = 20, 40).
+const char* kKeyGrid =
+    "[mixture]\nn_a = 120\nsize_ratio = 0.5\n[protocol]\nnu_states = [0.80]\nremove_fines_state = false\n"
+    "relax_max_tc = 3000\nbulk_modulus_crosscheck = false\n[sweep]\nseeds = [1]\njobs = 2\n"
+    "grid = { \"mixture.x_s\" = [0.02, 0.04] }\n";
+
+}  // namespace
+
+TEST(SweepGrid, AGridOverAnyKeyNamesItsPointsRunsThemAloneResumesAndCombines) {
+  granmix::testing::CliDir d;
+  d.write("grid.toml", kKeyGrid);
+  auto list = d.run("sweep grid.toml --out g --list");
+  ASSERT_EQ(list.status, 0) << list.err;
+  EXPECT_EQ(list.out,
+            "0 g/runs/x_s0.02_seed1 mixture.x_s=0.02 n_b=20 seed=1 status=todo\n"
+            "1 g/runs/x_s0.04_seed1 mixture.x_s=0.04 n_b=40 seed=1 status=todo\n");
+  EXPECT_FALSE(fs::exists(d.path / "g"));
+
+  // one point alone: its run is the mixture the point gives, its config the keys given
+  auto one = d.run("sweep grid.toml --out g --point 1 --quiet");
+  ASSERT_EQ(one.status, 0) << one.err;
+  const fs::path run1 = d.path / "g/runs/x_s0.04_seed1";
+  const auto rows1 = read_rows_csv((run1 / "states.csv").string());
+  ASSERT_EQ(rows1.size(), 1u);
+  EXPECT_EQ(rows1[0]["N_B_total"].get<double>(), 40.0);
+  EXPECT_NEAR(rows1[0]["x_s"].get<double>(), 0.04, 1e-12);
+  EXPECT_NEAR(rows1[0]["size_ratio"].get<double>(), std::cbrt(0.04 / 0.96 * 120.0 / 40.0), 1e-9);
+  EXPECT_EQ(rows1[0]["size_ratio_given"].get<double>(), 0.5);
+  const std::string stored = slurp(run1 / "config.toml");
+  EXPECT_NE(stored.find("\nx_s = 0.04\n"), std::string::npos) << stored;
+  EXPECT_NE(stored.find("\nsize_ratio = 0.5\n"), std::string::npos) << stored;
+  EXPECT_EQ(stored.substr(0, stored.find("[material]")).find("\nn_b = "), std::string::npos) << stored;
+  EXPECT_NE(slurp(run1 / "log.txt").find("mixture: n_a = 120, n_b = 40"), std::string::npos);
+  EXPECT_FALSE(fs::exists(d.path / "g/runs/x_s0.02_seed1"));
+
+  // combine: the missing point named; the table heads with the point and its key
+  auto partial = d.run("sweep grid.toml --out g --combine-only");
+  ASSERT_EQ(partial.status, 0) << partial.err;
+  EXPECT_NE(partial.err.find("left out of states.csv: --point 0 "), std::string::npos) << partial.err;
+  EXPECT_EQ(slurp(d.path / "g/states.csv").rfind("sweep_point,mixture.x_s,N_B_total,", 0), 0u)
+      << slurp(d.path / "g/states.csv");
+
+  // the other point dies after its unloading, and the same command finishes it
+  ::setenv("GRANMIX_TEST_KILL_AFTER", "unloaded.json", 1);
+  auto killed = d.run("sweep grid.toml --out g --quiet");
+  ::unsetenv("GRANMIX_TEST_KILL_AFTER");
+  EXPECT_NE(killed.status, 0);
+  EXPECT_TRUE(fs::exists(d.path / "g/runs/x_s0.02_seed1/checkpoint/unloaded.json"));
+  EXPECT_FALSE(fs::exists(d.path / "g/runs/x_s0.02_seed1/states.csv"));
+  const auto t1 = fs::last_write_time(run1 / "states.csv");
+  auto resumed = d.run("sweep grid.toml --out g --quiet");
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_EQ(fs::last_write_time(run1 / "states.csv"), t1) << "a finished point is not recomputed";
+  const auto rows = read_rows_csv((d.path / "g/states.csv").string());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["sweep_point"].get<double>(), 0.0);
+  EXPECT_EQ(rows[0]["mixture.x_s"].get<double>(), 0.02);
+  EXPECT_EQ(rows[0]["N_B_total"].get<double>(), 20.0);
+  EXPECT_EQ(rows[1]["mixture.x_s"].get<double>(), 0.04);
+  // the uninterrupted sweep gives the same table
+  ASSERT_EQ(d.run("sweep grid.toml --out whole --quiet").status, 0);
+  expect_same_results(d.path / "g/states.csv", d.path / "whole/states.csv");
+}
+
+TEST(SweepGrid, UnknownAndUnsweepableKeysAreRefusedBeforeAnyRun) {
+  granmix::testing::CliDir d;
+  for (const auto& [grid, want] : std::vector<std::pair<std::string, std::string>>{
+           {"grid = { \"mixture.xs\" = [0.1] }", "sweep.grid: mixture.xs: unknown key"},
+           {"grid = { \"sweep.jobs\" = [1, 2] }", "sweep.grid: sweep.jobs cannot be swept"},
+           {"points = [{ \"mixture.seed\" = 3 }]", "mixture.seed cannot be swept"}}) {
+    d.write("bad.toml", "[sweep]\n" + grid + "\n");
+    auto r = d.run("sweep bad.toml --out bad --quiet");
+    EXPECT_NE(r.status, 0) << grid;
+    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d.path / "bad")) << "nothing written";
+  }
+}

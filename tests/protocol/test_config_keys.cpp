@@ -75,7 +75,7 @@ TEST(ConfigKeys, DefaultsLieInTheirRangesAndEveryKeyIsDocumented) {
     if (k.type == ConfigKey::Type::string) EXPECT_FALSE(k.choices.empty()) << k.full_name();
     if (is_list(k)) EXPECT_GT(k.max_entries, 0u) << k.full_name();
   }
-  EXPECT_EQ(names.size(), 41u);  // a new key changes this, and docs/user-guide.md's table (config --list --markdown)
+  EXPECT_EQ(names.size(), 43u);  // a new key changes this, and docs/user-guide.md's table (config --list --markdown)
 }
 
 TEST(ConfigKeys, TheDetectorKeyOffersEveryDetector) {
@@ -129,6 +129,11 @@ TEST(ConfigKeys, TheCanonicalTomlHoldsEveryKeyOnceInTableOrder) {
   const std::string t = to_toml(d);
   std::size_t at = 0;
   for (const auto& k : config_keys()) {
+    if (k.optional) {  // not given by default: not written
+      EXPECT_EQ(k.value_text(d), "(not given)") << k.full_name();
+      EXPECT_EQ(t.find("\n" + std::string(k.name) + " = "), std::string::npos) << k.full_name() << " in\n" << t;
+      continue;
+    }
     const std::string line = "\n" + std::string(k.name) + " = " + k.value_text(d) + "\n";
     const auto p = t.find(line, at == 0 ? 0 : at - 1);
     ASSERT_NE(p, std::string::npos) << k.full_name() << " missing or out of order in\n" << t;

@@ -33,7 +33,7 @@ std::string one(const std::string& key, const std::string& value) {
 
 // Every floating-point key of the configuration (the table test checks this list is complete).
 const std::vector<std::string> kNumberKeys{
-    "mixture.phi",          "mixture.r_a",           "material.density",       "material.stiffness",
+    "mixture.phi",          "mixture.size_ratio",    "mixture.x_s",            "mixture.r_a",           "material.density",       "material.stiffness",
     "material.viscosity",   "material.background_viscosity", "protocol.nu_init", "protocol.nu_0",
     "protocol.nu_max",      "protocol.strain_rate_tc", "protocol.prep_rate_tc", "protocol.randomize_tc",
     "protocol.gas_speed",   "protocol.relax_ke_ratio", "protocol.relax_force_tol", "protocol.relax_max_tc",
