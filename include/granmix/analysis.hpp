@@ -84,6 +84,20 @@ struct StaticAnalysis {
   double p = 0;               ///< Eq. pressnon, 2 <r> P / k (<r> over non-rattlers)
   double p4 = 0;              ///< 2 <r> P4 / k
 
+  // ---- per contact type: AA (L-L), AB (L-S), BB (S-S); with rattlers and without ----
+  std::array<std::size_t, 3> contacts_type{0, 0, 0};   ///< contact pairs of each type, all particles
+  std::array<std::size_t, 3> contacts4_type{0, 0, 0};  ///< between two non-rattlers (sum = contacts4)
+  std::array<double, 3> P4_type{0, 0, 0};              ///< P4 carried by each type (Pa, sum = P4)
+  /// Partial coordination over all particles: C_AA = 2 c_AA / N_A^T (A neighbours of an A),
+  /// C_AB = c_AB / N_A^T (B neighbours of an A), C_BA = c_AB / N_B^T, C_BB = 2 c_BB / N_B^T
+  /// (NaN without particles of the species); C_AA + C_AB is the mean C_p over A.
+  double C_AA = 0, C_AB = 0, C_BA = 0, C_BB = 0;
+  /// The same in the network of non-rattlers: 2 c4_AA / N_A, c4_AB / N_A, c4_AB / N_B,
+  /// 2 c4_BB / N_B (NaN when N_A or N_B is 0); C_star_AA + C_star_AB = C_star_A.
+  double C_star_AA = 0, C_star_AB = 0, C_star_BA = 0, C_star_BB = 0;
+  double network_fraction_A = 0;  ///< N_A / N_A^T, large particles in the network (NaN without A)
+  double network_fraction_B = 0;  ///< N_B / N_B^T, small particles in the network (NaN without B)
+
   // ---- decomposition of the pressure over the M4 contacts (Eq. stresseqmodify, app. C) ----
   double mean_l = 0;          ///< <l_c>, centre-to-centre distance (m)
   double mean_delta = 0;      ///< <delta_c> (m)
@@ -112,7 +126,8 @@ StaticAnalysis analyze_static(const Snapshot& s, const std::string& detector = "
                               const AnalysisOptions& opt = {});
 
 /// JSON object with every scalar and tensor field under the field's name (NaN -> null);
-/// per-particle arrays only when `per_particle`. P_type also appears as P_AA, P_AB, P_BB.
+/// per-particle arrays only when `per_particle`. P_type also appears as P_AA, P_AB, P_BB, and
+/// the per-type arrays as contacts_AA, ..., contacts4_AA, ..., P4_AA, ...
 nlohmann::json to_json_object(const StaticAnalysis& a, bool per_particle = false);
 /// nlohmann ADL hook (no per-particle arrays).
 void to_json(nlohmann::json& j, const StaticAnalysis& a);

@@ -135,16 +135,32 @@ StaticAnalysis analyze_static(const Snapshot& s, std::span<const Contact> contac
     const double f = elastic(c.overlap, effective_radius(s.radius[c.i], s.radius[c.j]));  // elastic part only
     const double w = dist * f / V;
     add_nn(a.sigma, nv, w);
-    a.P_type[contact_type(s.species[c.i], s.species[c.j])] += w / 3.0;
+    const int type = contact_type(s.species[c.i], s.species[c.j]);
+    a.P_type[type] += w / 3.0;
+    ++a.contacts_type[type];
     add_nn(a.fabric_T, nv, (sphere_volume(s.radius[c.i]) + sphere_volume(s.radius[c.j])) / V);
     if (keep[c.i] && keep[c.j]) {
       add_nn(a.fabric, nv, (sphere_volume(s.radius[c.i]) + sphere_volume(s.radius[c.j])) / V);
       a.P4 += w / 3.0;
+      a.P4_type[type] += w / 3.0;
+      ++a.contacts4_type[type];
       sl += dist; sd += c.overlap; sd2 += c.overlap * c.overlap; sld += dist * c.overlap;
       overlap_sum[c.i] += c.overlap;
       overlap_sum[c.j] += c.overlap;
     }
   }
+  // ---- per contact type: partial coordination with and without rattlers, network fractions ----
+  auto per = [](double x, std::size_t count) { return count ? x / double(count) : kNaN; };
+  a.C_AA = per(2.0 * double(a.contacts_type[0]), a.N_A_total);
+  a.C_AB = per(double(a.contacts_type[1]), a.N_A_total);
+  a.C_BA = per(double(a.contacts_type[1]), a.N_B_total);
+  a.C_BB = per(2.0 * double(a.contacts_type[2]), a.N_B_total);
+  a.C_star_AA = per(2.0 * double(a.contacts4_type[0]), a.N_A);
+  a.C_star_AB = per(double(a.contacts4_type[1]), a.N_A);
+  a.C_star_BA = per(double(a.contacts4_type[1]), a.N_B);
+  a.C_star_BB = per(2.0 * double(a.contacts4_type[2]), a.N_B);
+  a.network_fraction_A = per(double(a.N_A), a.N_A_total);
+  a.network_fraction_B = per(double(a.N_B), a.N_B_total);
   a.P = trace(a.sigma) / 3.0;
   a.p_n = reduced(a.P, a.r_A);
   a.p = reduced(a.P, a.mean_r);
@@ -256,6 +272,23 @@ nlohmann::json to_json_object(const StaticAnalysis& a, bool per_particle) {
   j["P_AB"] = num(a.P_type[1]);
   j["P_BB"] = num(a.P_type[2]);
   j["P4"] = num(a.P4);
+  // per contact type
+  const char* types[3] = {"AA", "AB", "BB"};
+  for (int t = 0; t < 3; ++t) {
+    j[std::string("contacts_") + types[t]] = a.contacts_type[t];
+    j[std::string("contacts4_") + types[t]] = a.contacts4_type[t];
+    j[std::string("P4_") + types[t]] = num(a.P4_type[t]);
+  }
+  j["C_AA"] = num(a.C_AA);
+  j["C_AB"] = num(a.C_AB);
+  j["C_BA"] = num(a.C_BA);
+  j["C_BB"] = num(a.C_BB);
+  j["C_star_AA"] = num(a.C_star_AA);
+  j["C_star_AB"] = num(a.C_star_AB);
+  j["C_star_BA"] = num(a.C_star_BA);
+  j["C_star_BB"] = num(a.C_star_BB);
+  j["network_fraction_A"] = num(a.network_fraction_A);
+  j["network_fraction_B"] = num(a.network_fraction_B);
   j["p_n"] = num(a.p_n);
   j["p"] = num(a.p);
   j["p4"] = num(a.p4);

@@ -387,3 +387,58 @@ TEST(StaticAnalysis, JsonHasTheContractKeys) {
   EXPECT_EQ(to_json_object(a, true)["non_rattler"].size(), 64u);
   EXPECT_DOUBLE_EQ(j["sigma"][1][1].get<double>(), a.sigma[1][1]);
 }
+
+TEST(StaticAnalysis, PerContactTypeWithAndWithoutRattlers) {
+  // the slab of BidisperseWithRattlersTotalMoments (64 A, 16 B in its middle layer), and three B
+  // rattlers with contacts: one on the top layer (touching one A) and a pair touching each other
+  Snapshot s;
+  s.box = Box({8 * R, 8 * R, 20 * R});
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) add(s, {(2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R}, RA, 0);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) add(s, {(2 * i + 2) * R, (2 * j + 2) * R, 4 * R}, RB, 1);
+  add(s, {R, R, 7 * R + RA + RB - 0.01 * R}, RB, 1);
+  add(s, {R, 5 * R, 14 * R}, RB, 1);
+  add(s, {R + 1.9 * RB, 5 * R, 14 * R}, RB, 1);
+  const auto a = run(s);
+  ASSERT_EQ(a.N_B_total, 19u);
+  ASSERT_EQ(a.N_B, 16u);
+  // AA: 4 layers x 32 + 3 x 16; AB: 16 x 8 and the rattler on top; BB: the pair
+  EXPECT_EQ(a.contacts_type, (std::array<std::size_t, 3>{176, 129, 1}));
+  EXPECT_EQ(a.contacts4_type, (std::array<std::size_t, 3>{176, 128, 0}));
+  EXPECT_DOUBLE_EQ(a.C_AA, 2.0 * 176 / 64);
+  EXPECT_DOUBLE_EQ(a.C_AB, 129.0 / 64);
+  EXPECT_DOUBLE_EQ(a.C_BA, 129.0 / 19);
+  EXPECT_DOUBLE_EQ(a.C_BB, 2.0 / 19);
+  EXPECT_DOUBLE_EQ(a.C_star_AA, 2.0 * 176 / 64);
+  EXPECT_DOUBLE_EQ(a.C_star_AB, 2.0);
+  EXPECT_DOUBLE_EQ(a.C_star_BA, 8.0);
+  EXPECT_DOUBLE_EQ(a.C_star_BB, 0.0);
+  EXPECT_DOUBLE_EQ(a.C_star_AA + a.C_star_AB, a.C_star_A);
+  EXPECT_DOUBLE_EQ(a.C_star_BA + a.C_star_BB, a.C_star_B);
+  EXPECT_DOUBLE_EQ(a.network_fraction_A, 1.0);
+  EXPECT_DOUBLE_EQ(a.network_fraction_B, 16.0 / 19);
+  // partial pressures: the rattlers' contacts count in P_type, not in P4_type
+  EXPECT_DOUBLE_EQ(a.P4_type[0], a.P_type[0]);
+  EXPECT_LT(a.P4_type[1], a.P_type[1]);
+  const double lab = std::sqrt(3.0) * R, dab = RA + RB - lab;
+  EXPECT_NEAR(a.P4_type[1] / (128 * lab * K * dab / (3 * a.volume)), 1, 1e-9);
+  EXPECT_EQ(a.P4_type[2], 0.0);
+  EXPECT_GT(a.P_type[2], 0.0);
+  const double dbb = 2 * RB - 1.9 * RB;
+  EXPECT_NEAR(a.P_type[2] / (1.9 * RB * K * dbb / (3 * a.volume)), 1, 1e-9);
+  EXPECT_NEAR(a.P4_type[0] + a.P4_type[1] + a.P4_type[2], a.P4, 1e-12 * a.P4);
+  // in the JSON under their names
+  const nlohmann::json j = to_json_object(a);
+  EXPECT_EQ(j["contacts_AB"], 129);
+  EXPECT_EQ(j["contacts4_AB"], 128);
+  EXPECT_DOUBLE_EQ(j["C_star_BA"].get<double>(), 8.0);
+  EXPECT_DOUBLE_EQ(j["network_fraction_B"].get<double>(), 16.0 / 19);
+  EXPECT_DOUBLE_EQ(j["P4_AB"].get<double>(), a.P4_type[1]);
+  // a monodisperse packing: the B quantities are NaN (null), not 0
+  const auto mono = to_json_object(run(simple_cubic(4)));
+  EXPECT_TRUE(mono["C_BB"].is_null());
+  EXPECT_TRUE(mono["network_fraction_B"].is_null());
+  EXPECT_DOUBLE_EQ(mono["C_star_AA"].get<double>(), 6.0);
+}
