@@ -26,7 +26,8 @@ Register reg("lammps-deck", "Write a LAMMPS input deck (and its data file) that 
   o->seed_opt = app.add_option("--seed", o->seed, "mixture.seed instead of the configuration's");
   return [o] {
     RunConfig cfg = load_config(o->cfg, Check::keys);
-    if (o->n_b_opt->count()) cfg.mixture.n_b = o->n_b;
+    // as a sweep point sets it: replaces a mixture.size_ratio of the file
+    if (o->n_b_opt->count()) cfg = with_settings(cfg, {{"mixture.n_b", std::to_string(o->n_b)}});
     if (o->seed_opt->count()) cfg.mixture.seed = o->seed;
     const std::string name = o->name.empty() ? std::filesystem::path(o->cfg).stem().string() : o->name;
     const LammpsDeck deck = make_lammps_deck(cfg, name);  // checks everything before anything is written
