@@ -14,6 +14,9 @@
 #    and the finished runs are not touched.
 # 4. The combined table equals the local sweep's: the same rows and the same value in every
 #    column but the wall times (the runs are deterministic).
+# 5. A grid over another key (sweep.grid over mixture.x_s at mixture.size_ratio = 0.5) goes
+#    through submit.sh the same way and gives the local sweep's table (its sweep_point and
+#    mixture.x_s columns first).
 # Needs root (slurmd starts the job steps as their user) and the programs munged, slurmctld,
 # slurmd, sbatch, squeue, scontrol, scancel, sinfo (scripts/setup installs them). Exit status:
 # 0 passed, 1 failed, 77 not runnable here (the reason is printed). It stops itself (and cleans
@@ -247,4 +250,44 @@ for i, (ra, rb) in enumerate(zip(a, b)):
 print(f"slurm_array_test: the Slurm table equals the local one: {len(a)} rows x {len(compared)} columns "
       f"compared as text ({len(skipped)} wall-time columns left out: {' '.join(skipped)})")
 EOF
+# ---- 5. a grid over other keys (sweep.grid): submitted the same way, the same table as locally ----
+cat >"$T/keys.toml" <<'EOF'
+[mixture]
+n_a = 120
+size_ratio = 0.5
+[protocol]
+nu_states = [0.80]
+remove_fines_state = false
+relax_max_tc = 3000
+bulk_modulus_crosscheck = false
+[sweep]
+seeds = [1]
+jobs = 2
+grid = { "mixture.x_s" = [0.02, 0.04] }
+EOF
+timeout 150 "$EXE" sweep "$T/keys.toml" --out "$T/keys_local" --quiet >"$T/keys_local.log" 2>&1 ||
+  { cat "$T/keys_local.log"; fail "local sweep of the key grid"; }
+"$EXE" sweep "$T/keys.toml" --out "$T/keys_cluster" --list >"$T/keys_list.txt"
+cat "$T/keys_list.txt"
+grep -q "^1 .*/runs/x_s0.04_seed1 mixture.x_s=0.04 n_b=40 seed=1 status=todo$" "$T/keys_list.txt" ||
+  fail "--list of the key grid"
+out=$("$REPO/examples/slurm/submit.sh" "$T/keys.toml" "$T/keys_cluster" "${extra[@]}") || fail "submit.sh of the key grid: $out"
+echo "$out"
+wait_jobs 90
+python3 - "$T/keys_local/states.csv" "$T/keys_cluster/states.csv" <<'EOF' || fail "the key grid's tables differ"
+import csv, re, sys
+a, b = (list(csv.DictReader(open(p))) for p in sys.argv[1:])
+cols = list(a[0].keys())
+assert cols[:3] == ["sweep_point", "mixture.x_s", "N_B_total"], cols[:3]
+assert list(b[0].keys()) == cols, "columns differ"
+assert len(a) == len(b) == 2, (len(a), len(b))
+assert [r["mixture.x_s"] for r in b] == ["0.02", "0.04"] and [r["N_B_total"] for r in b] == ["20", "40"]
+compared = [c for c in cols if not re.search(r"_seconds$", c)]
+for i, (ra, rb) in enumerate(zip(a, b)):
+    diff = [(c, ra[c], rb[c]) for c in compared if ra[c] != rb[c]]
+    assert not diff, f"row {i}: {diff[:5]}"
+print(f"slurm_array_test: the key grid's Slurm table equals the local one: {len(a)} rows x {len(compared)} columns")
+EOF
+log "key grid (sweep.grid over mixture.x_s) on the cluster: the local table"
+
 log "PASSED"
