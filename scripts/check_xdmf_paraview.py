@@ -69,7 +69,7 @@ def main():
         print("skipped: no DISPLAY and no Xvfb (Debian package xvfb) to render with %s" % pvbatch)
         return 77
     read_fd, write_fd = os.pipe()
-    server = subprocess.Popen([xvfb, "-displayfd", str(write_fd), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+    server = subprocess.Popen([xvfb, "-displayfd", str(write_fd), "-screen", "0", "640x480x24", "-nolisten", "tcp", "-noreset"],
                               pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write_fd)
     try:
@@ -109,8 +109,9 @@ def check(pv, exe):
             for attempt in range(4):
                 r = subprocess.run(pv + [script, "--pv", os.path.join(run, name), "126", png],
                                    capture_output=True, text=True)
-                # the render window's XOpenDisplay fails now and then on this Xvfb (about one run
-                # in ten, "bad X server connection"): that is the display, not the file; again
+                # an X server resets when its last client leaves, and a connection during the
+                # reset fails ("bad X server connection"; Xvfb runs with -noreset, this is the
+                # belt to those braces): that is the display, not the file; again
                 if "bad X server connection" not in r.stderr:
                     break
                 print("retry %s: bad X server connection" % name)
