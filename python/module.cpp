@@ -277,6 +277,21 @@ py::dict py_modulus(py::handle snap, const std::string& config, bool config_is_p
   return to_py(out);
 }
 
+/// `granmix elastic`: elastic_report by cfg.protocol with the method chosen.
+py::dict py_elastic(py::handle snap, const std::string& config, bool config_is_path, const std::string& method,
+                    double strain, const std::string& solver) {
+  std::string name;
+  const Snapshot s = snapshot_of(snap, name);
+  nlohmann::json out;
+  {
+    py::gil_scoped_release nogil;
+    const RunConfig cfg = config_of(config, "config", config_is_path, Check::run);
+    cli::require_distinct_centres(s, name, "the elastic tensor");
+    out = elastic_report(cfg, s, method, strain, solver);
+  }
+  return to_py(out);
+}
+
 #ifdef GRANMIX_HAVE_SUNDIALS
 /// `granmix certify`: the KINSOL certificate and (unless modulus = false) the linear-response K.
 py::dict py_certify(py::handle snap, double residual_tol, double correction_tol, double kinetic_tol, double ftol,
@@ -553,6 +568,8 @@ PYBIND11_MODULE(_granmix, m) {
         py::arg("stiffness") = 0.0, py::arg("per_particle") = false);
   m.def("contacts", &py_contacts, py::arg("snapshot"), py::arg("detector") = "hgrid");
   m.def("modulus", &py_modulus, py::arg("snapshot"), py::arg("config"), py::arg("config_is_path"), py::arg("method"));
+  m.def("elastic", &py_elastic, py::arg("snapshot"), py::arg("config"), py::arg("config_is_path"), py::arg("method"),
+        py::arg("strain"), py::arg("solver"));
 #ifdef GRANMIX_HAVE_SUNDIALS
   m.def("certify", &py_certify, py::arg("snapshot"), py::arg("residual_tol"), py::arg("correction_tol"),
         py::arg("kinetic_tol"), py::arg("ftol"), py::arg("max_step"), py::arg("linear_solver"), py::arg("detector"),

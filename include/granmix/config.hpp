@@ -59,6 +59,10 @@ struct ProtocolConfig {
   /// Also compute the other method's K (its own columns only), as a cross-check (default on:
   /// it costs the linear solve, 0.25-0.9 s per state at N = 1050-5000).
   bool bulk_modulus_crosscheck = true;
+  /// Record the linear-response elastic tensor of each state (columns G, G_pure_shear, C11 ..
+  /// C66, elastic_*: docs/format.md; docs/equilibrium.md section 4a): six right-hand sides
+  /// on the bulk modulus' stiffness matrix (cost: docs/validation.md).
+  bool elastic_tensor = true;
   /// Replace each relaxed state by its Newton-polished (KINSOL) state when the solve converged
   /// and no contact between non-rattlers opened or closed (needs SUNDIALS). Off by default: the
   /// polish balances the non-rattlers with the rattlers' contacts left out, so in the full

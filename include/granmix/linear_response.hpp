@@ -1,9 +1,11 @@
 // Linear response of a static packing (docs/equilibrium.md): the frozen elastic contact network
 // of the non-rattlers, its net forces, its stiffness matrix H (analytic, with the geometric
 // pre-stress term) and the bulk modulus from affine strain minus non-affine relaxation,
-// split into AA, AB and BB parts (paper section "Bulk modulus", Eq. Bmeasure).
-// Eigen only; the KINSOL certificate (granmix/kinsol_certificate.hpp) builds on the same network.
+// split into AA, AB and BB parts (paper section "Bulk modulus", Eq. Bmeasure), and the full
+// 6x6 elastic tensor (Born, prestress and non-affine terms; section 4a). Eigen only; the KINSOL
+// certificate (granmix/kinsol_certificate.hpp) builds on the same network.
 #pragma once
+#include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <array>
 #include <cstdint>
@@ -145,6 +147,71 @@ struct BulkModulus {
 BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const LinearResponseOptions& opt = {});
 /// Builds the network of a snapshot, then as above.
 BulkModulus linear_bulk_modulus(const Snapshot& s, const LinearResponseOptions& opt = {});
+
+/// Voigt order of the symmetric index pairs: 1 = xx, 2 = yy, 3 = zz, 4 = yz, 5 = xz, 6 = xy.
+inline constexpr int kVoigtPair[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+
+/// The 6x6 stiffness of a static network by linear response (docs/equilibrium.md section 4a).
+/// C_ab (Pa, Voigt, engineering shear strains e_4 = 2 eps_yz, ...) is the increment of the
+/// Cauchy stress (tension positive) per unit linear strain (extension positive) about the
+/// prestressed reference state, the box deformed by x -> (I + eps) x and the particles
+/// re-balanced: equivalently, the increment of the compressive stress sigma = (1/V) sum f l n n
+/// per unit compressive strain. With sigma the reference stress (compressive positive):
+///   C = C_Born + T - (1/V) Xi^T H^+ Xi,
+///   C_Born_ijkl = (1/V) sum_c (k_c l^2 + f l) n_i n_j n_k n_l,
+///   T(eps)      = -(eps sigma + sigma eps) + sigma tr(eps)     (the prestress term),
+///   Xi_a(eps)   = -dF_a/d eps = sum_c (+-) [(k_c l + f) n (n . eps n) - f eps n].
+/// T is not major-symmetric when sigma is not isotropic: C_ab - C_ba = sigma_a [b<=3] - sigma_b [a<=3]
+/// (sigma_a the reference stress in Voigt order). Isotropic strain eps = I/3 gives
+/// K' = (1/9) sum_{a,b<=3} C_ab, today's linear_bulk_modulus K'.
+struct ElasticTensor {
+  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();         ///< Pa, with the non-affine relaxation
+  Eigen::Matrix<double, 6, 6> C_affine = Eigen::Matrix<double, 6, 6>::Zero();  ///< Pa, C_Born + T alone
+  /// Pa, the same tensor by the energy route (C_Born + T + (1/V) Xi^T W, H W = -Xi); = C at
+  /// force balance (the two routes differ by terms proportional to the net forces).
+  Eigen::Matrix<double, 6, 6> C_energy = Eigen::Matrix<double, 6, 6>::Zero();
+  std::array<double, 6> stress{};     ///< Pa, reference stress sigma (compressive positive), Voigt order
+  double P = 0.0;                     ///< Pa, tr(sigma)/3
+  double K = 0.0;                     ///< Pa, (1/9) sum_{a,b<=3} C_ab
+  double G = 0.0;                     ///< Pa, Voigt average (C11+C22+C33 - C12-C13-C23 + 3(C44+C55+C66))/15 (C symmetrised)
+  /// (C11+C22+C33 - C12-C13-C23)/6, the pure-shear modulus in the principal frame (the
+  /// perturbation's G): = G for an isotropic tensor.
+  double G_pure_shear = 0.0;
+  double G_simple_shear = 0.0;        ///< Pa, (C44+C55+C66)/3: = G for an isotropic tensor
+  /// |C_s - C_iso| / |C_s| in the Kelvin (Mandel) norm, C_s the symmetrised C and C_iso its
+  /// isotropic part (K, G above); 0 for an isotropic tensor.
+  double anisotropy = 0.0;
+  /// 2 (C44+C55+C66) / (C11+C22+C33 - C12-C13-C23), Zener's ratio of the cubic average: 1 if isotropic.
+  double zener = 0.0;
+  double volume = 0.0;                ///< m^3
+  std::size_t particles = 0;          ///< non-rattlers
+  std::size_t contacts = 0;           ///< bonds
+  double solve_residual = 0.0;        ///< largest |H w + Xi| / |Xi| over the six solves
+  int cg_iterations = 0;              ///< summed over the six solves, when cg was used
+  std::string solver;                 ///< "cg" or "ldlt", as used (empty: no solve was needed)
+  bool ok = false;
+  std::string message;
+  double seconds = 0.0;               ///< wall time of assembly + solves
+};
+
+/// The tensor of a static network (positions x0, displacements zero): six right-hand sides on
+/// one setup of the solver of LinearResponseOptions (cg: one preconditioner; ldlt: one
+/// factorisation), the law's tangent k_c and force f for each bond (any law, with_law).
+ElasticTensor linear_elastic_tensor(const ContactNetwork& net, const LinearResponseOptions& opt = {});
+/// Builds the network of a snapshot (rattlers removed), then as above.
+ElasticTensor linear_elastic_tensor(const Snapshot& s, const LinearResponseOptions& opt = {});
+
+/// K, G, G_pure_shear, G_simple_shear, anisotropy and zener of a Voigt tensor C (Pa), as
+/// ElasticTensor defines them.
+struct IsotropicMeasures {
+  double K = 0, G = 0, G_pure_shear = 0, G_simple_shear = 0, anisotropy = 0, zener = 0;
+};
+IsotropicMeasures isotropic_measures(const Eigen::Matrix<double, 6, 6>& C);
+
+/// The tensor as `granmix elastic` reports it: C (6 rows of 6, Pa), C_affine, stress, P, K, G,
+/// G_pure_shear, G_simple_shear, anisotropy, zener, their reductions K_reduced, G_reduced by the
+/// material's law with r_A (as states.csv's K), p_n, and the solve's fields; non-finite as null.
+nlohmann::json elastic_tensor_json(const ElasticTensor& E, const Material& material, double r_A);
 
 /// The linear-response K as `granmix certify` reports it (and the Python module's certify): K,
 /// its parts, K_affine, K_prime, P and p_n (reduced by the material's law), modulus_ok (never

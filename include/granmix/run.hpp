@@ -144,6 +144,24 @@ void add_predictions(std::vector<nlohmann::json>& rows);
 /// perturbation (K_method says so). The *_seconds are wall times of each method alone.
 nlohmann::json bulk_modulus_columns(const RunConfig& cfg, const Snapshot& relaxed);
 
+/// The elastic tensor of a relaxed state by small strain perturbations of the box, each
+/// relaxed again by cfg.protocol's relaxation (src/protocol/elastic.cpp): uniaxial compression
+/// by `strain` along each axis (C_normal, the block C_ab, a, b <= 3, Pa; K_uniaxial), a
+/// volumetric compression by `strain` (K_volumetric), and pure shear e_aa = +strain/2,
+/// e_bb = -strain/2 in the planes yz, xz, xy (G_pure_shear, its mean; G_pure_shear_planes);
+/// G_pure_shear_uniaxial = (C11+C22+C33 - C12-C13-C23)/6 of C_normal; ok when every relaxation
+/// converged; relax_* per step. The box stays orthorhombic, so C44..C66 are not measured.
+nlohmann::json elastic_perturbation(const RunConfig& cfg, const Snapshot& relaxed, double strain);
+
+/// `granmix elastic` (and the Python module's elastic): the state (particles, nu, p, P, p_n),
+/// by `method` "linear" the linear-response tensor (C, K, G, G_pure_shear, G_simple_shear,
+/// anisotropy, zener in Pa; K_reduced, G_reduced; object `linear`: elastic_tensor_json) with the
+/// non-affine solve `solver`, by "perturbation" elastic_perturbation at `strain` (0: protocol.dnu
+/// / nu; object `perturbation`; K and G_pure_shear at the top from it), "both" both with their
+/// relative differences; ok, and message when a method failed. Non-finite numbers are null.
+nlohmann::json elastic_report(const RunConfig& cfg, const Snapshot& s, const std::string& method, double strain,
+                              const std::string& solver);
+
 /// Columns every states.csv starts with (docs/user-guide.md, "Outputs of a run directory"), in this order.
 const std::vector<std::string>& state_columns();
 

@@ -35,7 +35,7 @@ except ImportError:  # pandas is optional: tables are then dicts of numpy arrays
 TABLES = "pandas" if _pd is not None else "numpy"
 
 __all__ = ["read_snapshot", "write_snapshot", "read_lammps_data", "analyze", "contacts", "pores",
-           "certify", "modulus", "run", "read_run", "read_table", "config_toml", "contact_duration",
+           "certify", "modulus", "elastic", "run", "read_run", "read_table", "config_toml", "contact_duration",
            "theory", "detector_names", "HAVE_PORES", "HAVE_SUNDIALS", "TABLES", "__version__"]
 
 
@@ -185,6 +185,22 @@ def modulus(snapshot, config=None, method: str = "both") -> dict:
     [protocol] gives dnu, the relaxation and the detector."""
     text, is_path = _config_arg(config)
     return _granmix.modulus(_snapshot_arg(snapshot), text, is_path, method)
+
+
+def elastic(snapshot, config=None, method: str = "linear", strain: float = 0.0, solver: str = "auto") -> dict:
+    """The 6x6 elastic tensor of a relaxed state (`granmix elastic`): "linear" (linear response
+    of the contact network: C, a 6x6 numpy array in Pa, Voigt order xx yy zz yz xz xy with
+    engineering shear strains; K, G, anisotropy), "perturbation" (strain steps of the box
+    relaxed again: the normal block, K, the pure-shear G) or "both" (with their differences);
+    `strain` 0 = protocol.dnu / nu. Raises RuntimeError when a method failed."""
+    text, is_path = _config_arg(config)
+    out = _granmix.elastic(_snapshot_arg(snapshot), text, is_path, method, float(strain), solver)
+    if not out["ok"]:
+        raise RuntimeError("elastic: " + out["message"])
+    for key in ("C",):
+        if key in out:
+            out[key] = np.array(out[key], dtype=float)
+    return out
 
 
 def contact_duration(r_i, r_j, density: float = 2000.0, stiffness: float = 5e8, viscosity: float = 1.0):

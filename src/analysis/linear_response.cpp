@@ -29,6 +29,65 @@ void check_u(const ContactNetwork& net, std::span<const Vec3> u) {
   if (!u.empty() && u.size() != net.size())
     throw std::invalid_argument("contact network: displacement vector has the wrong size");
 }
+
+/// The outcome of the non-affine solve H W = R (H in units of the contact stiffness).
+struct NonAffineSolve {
+  bool ok = false;
+  std::string solver, message;
+  int cg_iterations = 0;  ///< summed over the columns of R
+  double residual = 0.0;  ///< largest |H w - r| / |r| over the columns
+};
+
+/// Solves H W = R by opt.solver (cg, ldlt, or auto: cg, then ldlt if cg does not converge),
+/// one preconditioner or factorisation for every column of R (a vector or a matrix).
+template <class Rhs>
+NonAffineSolve solve_non_affine(const Eigen::SparseMatrix<double>& H, const Rhs& rhs, Rhs& w,
+                                const LinearResponseOptions& opt, const char* who) {
+  NonAffineSolve out;
+  if (opt.solver != "auto" && opt.solver != "cg" && opt.solver != "ldlt")
+    throw std::invalid_argument(std::string(who) + ": unknown solver '" + opt.solver + "' (expected auto, cg or ldlt)");
+  const std::ptrdiff_t dim = H.rows();
+  bool solved = false;
+  if (opt.solver == "cg" || opt.solver == "auto") {
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+    cg.setTolerance(opt.cg_tolerance);
+    cg.setMaxIterations(int(std::max<std::ptrdiff_t>(1000, std::min<std::ptrdiff_t>(20 * dim, 200000))));
+    cg.compute(H);
+    solved = true;
+    for (Eigen::Index c = 0; c < rhs.cols(); ++c) {  // per column, so each one's convergence is seen
+      if (rhs.col(c).norm() == 0.0) {
+        w.col(c).setZero();
+        continue;
+      }
+      w.col(c) = cg.solve(rhs.col(c));
+      out.cg_iterations += int(cg.iterations());
+      solved = solved && cg.info() == Eigen::Success;
+    }
+    out.solver = "cg";
+    if (!solved) out.message = "conjugate gradient did not converge";
+  }
+  if (!solved && (opt.solver == "ldlt" || opt.solver == "auto")) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+    out.solver = "ldlt";
+    if (ldlt.info() != Eigen::Success) {
+      out.message = "SimplicialLDLT factorisation failed (singular stiffness matrix: floppy modes?)";
+    } else {
+      w = ldlt.solve(rhs);
+      solved = true;
+      out.message.clear();
+    }
+  }
+  out.ok = solved;
+  for (Eigen::Index c = 0; c < rhs.cols(); ++c) {
+    const double rn = rhs.col(c).norm();
+    if (rn > 0) out.residual = std::max(out.residual, (H * w.col(c) - rhs.col(c)).norm() / rn);
+  }
+  if (out.ok && !(out.residual < 1e-6)) {
+    out.ok = false;
+    out.message = "non-affine solve inaccurate (relative residual " + gtext(out.residual) + ")";
+  }
+  return out;
+}
 }  // namespace
 
 double ContactNetwork::mean_force() const {
@@ -257,37 +316,12 @@ BulkModulus linear_bulk_modulus(const ContactNetwork& net, double r_A, const Lin
     Eigen::SparseMatrix<double> H = stiffness_matrix(net, {}, pinned);
     H /= k;
     const Eigen::VectorXd rhs = -xi / k;
-    if (opt.solver != "auto" && opt.solver != "cg" && opt.solver != "ldlt")
-      throw std::invalid_argument("linear_bulk_modulus: unknown solver '" + opt.solver + "' (expected auto, cg or ldlt)");
-    bool solved = false;
-    if (opt.solver == "cg" || opt.solver == "auto") {
-      Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
-      cg.setTolerance(opt.cg_tolerance);
-      cg.setMaxIterations(int(std::max<std::ptrdiff_t>(1000, std::min<std::ptrdiff_t>(20 * dim, 200000))));
-      cg.compute(H);
-      w = cg.solve(rhs);
-      res.cg_iterations = int(cg.iterations());
-      solved = cg.info() == Eigen::Success;
-      res.solver = "cg";
-      if (!solved) res.message = "conjugate gradient did not converge";
-    }
-    if (!solved && (opt.solver == "ldlt" || opt.solver == "auto")) {
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
-      res.solver = "ldlt";
-      if (ldlt.info() != Eigen::Success) {
-        res.message = "SimplicialLDLT factorisation failed (singular stiffness matrix: floppy modes?)";
-      } else {
-        w = ldlt.solve(rhs);
-        solved = true;
-        res.message.clear();
-      }
-    }
-    res.ok = solved;
-    res.solve_residual = (H * w - rhs).norm() / rhs.norm();
-    if (res.ok && !(res.solve_residual < 1e-6)) {
-      res.ok = false;
-      res.message = "non-affine solve inaccurate (relative residual " + gtext(res.solve_residual) + ")";
-    }
+    const NonAffineSolve ns = solve_non_affine(H, rhs, w, opt, "linear_bulk_modulus");
+    res.ok = ns.ok;
+    res.solver = ns.solver;
+    res.message = ns.message;
+    res.cg_iterations = ns.cg_iterations;
+    res.solve_residual = ns.residual;
   }
   // Partial moduli from the change of the pressure each contact type carries.
   auto wv = [&](std::uint32_t p) -> Vec3 {
@@ -320,6 +354,210 @@ BulkModulus linear_bulk_modulus(const Snapshot& s, const LinearResponseOptions& 
   const ContactNetwork net = build_contact_network(s, opt.min_contacts, opt.detector);
   const double rA = opt.r_A > 0 ? opt.r_A : reference_radius_A(s.radius, s.species);
   return linear_bulk_modulus(net, rA, opt);
+}
+
+
+namespace {
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Mat3 = Eigen::Matrix3d;
+
+/// The symmetric strain of unit Voigt component b (engineering shear: eps_yz = eps_zy = 1/2).
+Mat3 unit_strain(int b) {
+  Mat3 e = Mat3::Zero();
+  const int i = kVoigtPair[b][0], j = kVoigtPair[b][1];
+  if (i == j) e(i, i) = 1.0;
+  else e(i, j) = e(j, i) = 0.5;
+  return e;
+}
+}  // namespace
+
+IsotropicMeasures isotropic_measures(const Mat6& C) {
+  IsotropicMeasures m;
+  const Mat6 Cs = 0.5 * (C + C.transpose());
+  double diag = 0, off = 0, shear = 0, block = 0;
+  for (int a = 0; a < 3; ++a) {
+    diag += Cs(a, a);
+    shear += Cs(a + 3, a + 3);
+    for (int b = 0; b < 3; ++b) block += C(a, b);
+  }
+  off = Cs(0, 1) + Cs(0, 2) + Cs(1, 2);
+  m.K = block / 9.0;
+  m.G = (diag - off + 3.0 * shear) / 15.0;
+  m.G_pure_shear = (diag - off) / 6.0;
+  m.G_simple_shear = shear / 3.0;
+  m.zener = diag - off != 0.0 ? 2.0 * shear / (diag - off) : NAN;
+  // Kelvin (Mandel) form: shear rows and columns times sqrt 2, so the norm is the tensor's
+  Mat6 Ci = Mat6::Zero();
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) Ci(a, b) = m.K - 2.0 * m.G / 3.0;
+    Ci(a, a) = m.K + 4.0 * m.G / 3.0;
+    Ci(a + 3, a + 3) = m.G;
+  }
+  Eigen::Matrix<double, 6, 1> w;
+  w << 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0);
+  const Mat6 Wd = w.asDiagonal();
+  const double nc = (Wd * Cs * Wd).norm();
+  m.anisotropy = nc > 0 ? (Wd * (Cs - Ci) * Wd).norm() / nc : 0.0;
+  return m;
+}
+
+ElasticTensor linear_elastic_tensor(const ContactNetwork& net, const LinearResponseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ElasticTensor res;
+  res.volume = net.box.volume();
+  res.particles = net.size();
+  res.contacts = net.bonds.size();
+  const double V = res.volume;
+  const std::size_t n = net.size();
+  // Reference stress sigma = (1/V) sum f l n n (compressive positive) and the Born term.
+  Mat3 sigma = Mat3::Zero();
+  Mat6 born = Mat6::Zero();
+  double mean_l = 0.0;
+  for (const auto& b : net.bonds) {
+    const double l = norm(b.d0);
+    const Vec3 nv = b.d0 / l;
+    const double f = net.force(b, b.rest - l);
+    const double kc = net.contact_stiffness(b, b.rest - l);
+    mean_l += l;
+    double nn[6];
+    for (int a = 0; a < 6; ++a) nn[a] = nv[kVoigtPair[a][0]] * nv[kVoigtPair[a][1]];
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q) sigma(p, q) += f * l * nv[p] * nv[q];
+    const double c = kc * l * l + f * l;
+    for (int a = 0; a < 6; ++a)
+      for (int q = 0; q < 6; ++q) born(a, q) += c * nn[a] * nn[q];
+  }
+  sigma /= V;
+  born /= V;
+  for (int a = 0; a < 6; ++a) res.stress[a] = sigma(kVoigtPair[a][0], kVoigtPair[a][1]);
+  res.P = sigma.trace() / 3.0;
+  // Prestress term T(eps) = -(eps sigma + sigma eps) + sigma tr(eps), column by column.
+  for (int q = 0; q < 6; ++q) {
+    const Mat3 e = unit_strain(q);
+    const Mat3 t = -(e * sigma + sigma * e) + sigma * e.trace();
+    for (int a = 0; a < 6; ++a) res.C_affine(a, q) = born(a, q) + t(kVoigtPair[a][0], kVoigtPair[a][1]);
+  }
+  res.C = res.C_affine;
+  res.C_energy = res.C_affine;
+  res.ok = true;
+  if (net.bonds.empty() || n < 2) {
+    res.message = "no contact network (all particles are rattlers)";
+  } else {
+    mean_l /= double(net.bonds.size());
+    const double k = net.stiffness;
+    // Xi (one column per strain, particle 0 pinned): -dF_a/d eps = sum_c (+-) [(k_c l + f) n (n.eps n) - f eps n]
+    const std::ptrdiff_t dim = 3 * std::ptrdiff_t(n - 1);
+    Eigen::MatrixXd xi = Eigen::MatrixXd::Zero(dim, 6);
+    for (const auto& b : net.bonds) {
+      const double l = norm(b.d0);
+      const Vec3 nv = b.d0 / l;
+      const double f = net.force(b, b.rest - l);
+      const double kc = net.contact_stiffness(b, b.rest - l);
+      const Eigen::Vector3d ne(nv[0], nv[1], nv[2]);
+      for (int q = 0; q < 6; ++q) {
+        const Mat3 e = unit_strain(q);
+        const Eigen::Vector3d en = e * ne;
+        const Eigen::Vector3d x = (kc * l + f) * ne.dot(en) * ne - f * en;
+        for (int p = 0; p < 3; ++p) {
+          if (b.a != 0) xi(3 * (std::ptrdiff_t(b.a) - 1) + p, q) += x[p];
+          if (b.b != 0) xi(3 * (std::ptrdiff_t(b.b) - 1) + p, q) -= x[p];
+        }
+      }
+    }
+    Eigen::MatrixXd w = Eigen::MatrixXd::Zero(dim, 6);
+    // Bravais lattices: Xi vanishes (every particle is a centre of inversion), no solve
+    if (xi.norm() > 1e-14 * k * mean_l * std::sqrt(double(n))) {
+      Eigen::SparseMatrix<double> H = stiffness_matrix(net, {}, 0);
+      H /= k;  // O(1) entries
+      const Eigen::MatrixXd rhs = -xi / k;
+      const NonAffineSolve ns = solve_non_affine(H, rhs, w, opt, "linear_elastic_tensor");
+      res.ok = ns.ok;
+      res.solver = ns.solver;
+      res.message = ns.message;
+      res.cg_iterations = ns.cg_iterations;
+      res.solve_residual = ns.residual;
+    }
+    auto wv = [&](std::uint32_t p, int q) -> Eigen::Vector3d {
+      if (p == 0) return Eigen::Vector3d::Zero();
+      const std::ptrdiff_t o = 3 * (std::ptrdiff_t(p) - 1);
+      return {w(o, q), w(o + 1, q), w(o + 2, q)};
+    };
+    // Stress route: the Cauchy stress change of the relaxation, per bond
+    //   V d tau_ij = (k_c l + f) n_i n_j (n . du) - f (du_i n_j + n_i du_j),  du = w_a - w_b.
+    Mat6 na = Mat6::Zero();
+    for (const auto& b : net.bonds) {
+      const double l = norm(b.d0);
+      const Vec3 nv = b.d0 / l;
+      const double f = net.force(b, b.rest - l);
+      const double kc = net.contact_stiffness(b, b.rest - l);
+      const Eigen::Vector3d ne(nv[0], nv[1], nv[2]);
+      for (int q = 0; q < 6; ++q) {
+        const Eigen::Vector3d du = wv(b.a, q) - wv(b.b, q);
+        const double dn = ne.dot(du);
+        for (int a = 0; a < 6; ++a) {
+          const int i = kVoigtPair[a][0], j = kVoigtPair[a][1];
+          na(a, q) += (kc * l + f) * ne[i] * ne[j] * dn - f * (du[i] * ne[j] + ne[i] * du[j]);
+        }
+      }
+    }
+    res.C = res.C_affine + na / V;
+    res.C_energy = res.C_affine + (xi.transpose() * w) / V;
+  }
+  const IsotropicMeasures m = isotropic_measures(res.C);
+  res.K = m.K;
+  res.G = m.G;
+  res.G_pure_shear = m.G_pure_shear;
+  res.G_simple_shear = m.G_simple_shear;
+  res.anisotropy = m.anisotropy;
+  res.zener = m.zener;
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+ElasticTensor linear_elastic_tensor(const Snapshot& s, const LinearResponseOptions& opt) {
+  return linear_elastic_tensor(build_contact_network(s, opt.min_contacts, opt.detector), opt);
+}
+
+nlohmann::json elastic_tensor_json(const ElasticTensor& E, const Material& material, double r_A) {
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  auto mat = [&](const Mat6& M) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int a = 0; a < 6; ++a) {
+      nlohmann::json r = nlohmann::json::array();
+      for (int b = 0; b < 6; ++b) r.push_back(num(M(a, b)));
+      rows.push_back(r);
+    }
+    return rows;
+  };
+  const ContactLaw law = make_contact_law(material);
+  auto reduced = [&](double x) { return with_law(law, [&](const auto& l) { return l.reduced(x, r_A); }); };
+  nlohmann::json stress = nlohmann::json::array();
+  for (double x : E.stress) stress.push_back(num(x));
+  const bool ok = E.ok && E.C.allFinite();
+  nlohmann::json j = {{"C", mat(E.C)},
+                      {"C_affine", mat(E.C_affine)},
+                      {"stress", stress},
+                      {"P", num(E.P)},
+                      {"p_n", num(reduced(E.P))},
+                      {"K", num(E.K)},
+                      {"G", num(E.G)},
+                      {"G_pure_shear", num(E.G_pure_shear)},
+                      {"G_simple_shear", num(E.G_simple_shear)},
+                      {"K_reduced", num(reduced(E.K))},
+                      {"G_reduced", num(reduced(E.G))},
+                      {"anisotropy", num(E.anisotropy)},
+                      {"zener", num(E.zener)},
+                      {"r_A", r_A},
+                      {"particles", E.particles},
+                      {"contacts", E.contacts},
+                      {"solver", E.solver},
+                      {"solve_residual", num(E.solve_residual)},
+                      {"energy_route_difference",
+                       num((E.C - E.C_energy).cwiseAbs().maxCoeff() / std::max(E.C.cwiseAbs().maxCoeff(), 1e-300))},
+                      {"ok", ok},
+                      {"seconds", E.seconds}};
+  if (!ok) j["message"] = E.message.empty() ? std::string("the tensor is not finite") : E.message;
+  return j;
 }
 
 

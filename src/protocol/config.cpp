@@ -200,6 +200,8 @@ std::vector<ConfigKey> make_keys() {
              "method of column K: relax after a step dnu, or linear response"),
       flag("protocol", "bulk_modulus_crosscheck", GM_FIELD(protocol.bulk_modulus_crosscheck),
            "also compute the other method's K (its own columns)"),
+      flag("protocol", "elastic_tensor", GM_FIELD(protocol.elastic_tensor),
+           "record each state's linear-response elastic tensor (columns G, C11 .. C66, elastic_*)"),
       flag("protocol", "accept_polished", GM_FIELD(protocol.accept_polished),
            "replace a relaxed state by its Newton-polished one when safe (needs SUNDIALS)"),
 

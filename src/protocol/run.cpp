@@ -26,6 +26,7 @@
 #include "granmix/version.hpp"
 #include "granmix/xdmf.hpp"
 #include "bulk_modulus.hpp"
+#include "elastic.hpp"
 #include "certify_policy.hpp"
 #include "progress.hpp"
 #include "run_dir.hpp"
@@ -347,6 +348,7 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     progress.begin_stage("relax " + tag, nu);
     StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
     json row = flatten(res.row);
+    if (P.elastic_tensor) row.update(elastic_tensor_columns(st, res.relaxed));
     if (P.remove_fines_state) add_beta1_limit(st, res.relaxed, nu, paths, row);
     add_mixture_columns(M, nu, unloaded, row);
     write_state(paths, nu, res.relaxed, row);

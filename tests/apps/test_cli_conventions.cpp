@@ -106,6 +106,7 @@ TEST(CliConventions, HelpShowsTheDefaults) {
       {"pores", {"=all", "=20"}},                         // --species, --bins
       {"certify", {"=1e-06", "=0.001", "=auto"}},        // --residual-tol, --correction-tol, --linear-solver
       {"modulus", {"=both"}},                              // --method
+      {"elastic", {"=linear", "=auto"}},                  // --method, --linear-solver
   };
   for (const auto& c : cases) {
     const CliResult r = d.run(c.command + " --help");

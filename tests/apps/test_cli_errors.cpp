@@ -44,6 +44,7 @@ const std::vector<Cmd>& snapshot_commands() {
       {"pores", "--out", "", "--bins 0", "0"},
       {"certify", "--polish", "", "--linear-solver nope", "nope"},
       {"modulus", "", "", "--method nope", "nope"},
+      {"elastic", "", "", "--strain 0.5", "0.5"},
       {"export-lammps", "--out", "", "", ""},
   };
   return c;

@@ -57,6 +57,8 @@ TEST(CliStability, ModulusAndCertifyRefuseCoincidingCentres) {
     for (const std::string& m : {"linear", "perturbation", "both"})
       expect_refused(d.run("modulus '" + f + "' --method " + m), "coinciding centres", "modulus --method " + m + " " + name);
     expect_refused(d.run("certify '" + f + "' --polish '" + d.file("p.h5") + "'"), "coinciding centres", "certify " + name);
+    for (const std::string& m : {"linear", "both"})
+      expect_refused(d.run("elastic '" + f + "' --method " + m), "coinciding centres", "elastic --method " + m + " " + name);
     EXPECT_FALSE(fs::exists(d.file("p.h5")));
     const CliResult r = d.run("modulus '" + f + "'");
     EXPECT_EQ(r.out.find("\"K_linear_ok\":true"), std::string::npos) << "an ok K on " << name << ": " << r.out;
@@ -67,6 +69,9 @@ TEST(CliStability, ModulusAndCertifyRefuseCoincidingCentres) {
   const CliResult m = d.run("modulus '" + good + "' --method linear");
   EXPECT_EQ(m.status, 0) << m.err;
   EXPECT_NE(m.out.find("\"K_linear_ok\":true"), std::string::npos) << m.out;
+  const CliResult e = d.run("elastic '" + good + "'");
+  EXPECT_EQ(e.status, 0) << e.err;
+  EXPECT_NE(e.out.find("\"ok\":true"), std::string::npos) << e.out;
   const CliResult c = d.run("certify '" + good + "'");
   EXPECT_EQ(c.status, 0) << c.err;
   EXPECT_NE(c.out.find("\"modulus_ok\":true"), std::string::npos) << c.out;

@@ -40,6 +40,22 @@ def test_linear_modulus_matches_cli(w1, exe):
     assert py["K"] == py["K_linear"] and py["K_linear_ok"]
 
 
+def test_elastic_matches_cli(w1, exe):
+    py = granmix.elastic(w1)
+    cli = last_json(exe, "elastic", w1)
+    assert py["C"].shape == (6, 6)
+    np.testing.assert_allclose(py["C"], np.array(cli["C"]), rtol=1e-12)
+    for k in ("K", "G", "anisotropy", "p", "nu"):
+        assert py[k] == pytest.approx(cli[k], rel=1e-12), k
+    # K of the tensor is the linear-response K; K, G in Pa, K_reduced in the law's unit
+    lin = granmix.modulus(w1, method="linear")
+    assert py["K_reduced"] == pytest.approx(lin["K_linear"], rel=1e-9)
+    assert py["K"] == pytest.approx((py["C"][:3, :3]).sum() / 9, rel=1e-12)
+    assert 0 < py["G"] < py["K"]
+    with pytest.raises(ValueError, match="method"):
+        granmix.elastic(w1, method="shear")
+
+
 @pytest.mark.skipif(not granmix.HAVE_PORES, reason="optional: built without CGAL (GRANMIX_WITH_PORES=OFF)")
 def test_pores_match_cli(w1, exe):
     py = granmix.pores(w1, species="A")
