@@ -105,7 +105,7 @@ std::vector<double> doubles(const Array& a) { return std::vector<double>(a.data(
 // ------------------------------------------------------------------ material and snapshot
 #define GRANMIX_MATERIAL_FIELDS(X)                                                              \
   X(density) X(stiffness) X(viscosity) X(hertz_stiffness) X(hertz_restitution) X(hertz_max_overlap) \
-  X(background_viscosity)
+  X(background_viscosity) X(friction) X(tangential_stiffness) X(tangential_viscosity)
 
 py::dict material_dict(const Material& m) {
   py::dict d;

@@ -47,6 +47,7 @@ class VelocityVerlet final : public Stepper {
   bool kick_pending_ = false;
   double pending_h_ = 0.0;  // dt/2 of the step whose final kick is pending
   std::vector<Vec3> vpred_;  // predicted v(t+dt) at which the forces are evaluated
+  std::vector<Vec3> wpred_;  // predicted angular velocity w(t+dt) (frictional systems)
 };
 
 std::unique_ptr<Stepper> make_stepper(const std::string& name);

@@ -18,6 +18,14 @@ struct Material {
   double hertz_restitution = 0.98;     ///< e (Hertz law: constant restitution of the Tsuji dashpot)
   double hertz_max_overlap = 0.2;     ///< Hertz law: delta_max / min(r_i, r_j), sets dt and the instability bound
   double background_viscosity = 0.1;   ///< gamma_b, kg/s (force -gamma_b v on every particle)
+  /// Coulomb friction mu: |f_t| <= mu f_n (laws/tangential.hpp). 0 (the paper's) models no
+  /// tangential force and no rotation at all: the frictionless engine.
+  double friction = 0.0;
+  double tangential_stiffness = 2.0 / 7.0;  ///< k_t / k of the tangential spring (linear law)
+  double tangential_viscosity = 0.0;        ///< gamma_t, kg/s, tangential dashpot
+
+  /// True when contacts carry tangential forces (and particles rotate).
+  bool frictional() const { return friction > 0; }
 
   double mass(double radius) const { return density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
 

@@ -23,11 +23,22 @@ struct Particles {
   std::vector<double> inv_mass;    ///< 1/kg (0 would pin a particle)
   std::vector<std::int32_t> species;
   std::vector<std::int64_t> id;
+  /// Rotation, only in a frictional system (Material::frictional(); otherwise both empty and
+  /// never touched): angular velocity (rad/s) and the torque (N m) of the last evaluation.
+  /// Solid spheres: moment of inertia I = (2/5) m r^2 (inv_inertia()).
+  std::vector<Vec3> omega;
+  std::vector<Vec3> torque;
+
+  bool rotates() const { return !omega.empty(); }
+  /// 1 / I of a solid sphere, I = (2/5) m r^2.
+  double inv_inertia(std::size_t i) const { return 2.5 * inv_mass[i] / (radius[i] * radius[i]); }
+  void enable_rotation() { omega.resize(size()); torque.resize(size()); }
 
   std::size_t size() const { return position.size(); }
   void resize(std::size_t n) {
     position.resize(n); velocity.resize(n); force.resize(n);
     radius.resize(n); inv_mass.resize(n); species.resize(n); id.resize(n);
+    if (rotates()) enable_rotation();
   }
   /// Applies a permutation: new slot s holds old slot perm[s].
   void permute(const std::vector<std::uint32_t>& perm);

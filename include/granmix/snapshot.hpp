@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "granmix/box.hpp"
+#include "granmix/contact_history.hpp"
 #include "granmix/material.hpp"
 #include "granmix/vec3.hpp"
 
@@ -20,6 +21,10 @@ struct Snapshot {
   std::vector<double> radius;             ///< m, > 0
   std::vector<std::int32_t> species;      ///< 0 = A (coarse), 1 = B (fines)
   std::vector<Vec3> velocity;             ///< m/s; empty when the file has none
+  /// rad/s; frictional materials only (empty: at rest, or a frictionless material)
+  std::vector<Vec3> angular_velocity;
+  /// The tangential springs of the touching pairs (frictional materials only), by input index.
+  std::vector<ContactRecord> contacts;
   Material material;                      ///< paper values when the file has none
   double time = 0.0;                      ///< s
   std::int64_t step = 0;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "granmix/box.hpp"
+#include "granmix/contact_history.hpp"
 #include "granmix/contact_law.hpp"
 #include "granmix/material.hpp"
 #include "granmix/neighbor_list.hpp"
@@ -24,6 +25,7 @@ struct ForceStats {
   double potential = 0.0;                         ///< J, elastic energy
   std::array<double, 3> virial{0, 0, 0};          ///< sum over contacts of l . f (J) per type AA, AB, BB
   double max_overlap_ratio = 0.0;                 ///< max delta / min(r_i, r_j)
+  std::size_t sliding = 0;                        ///< frictional contacts at Coulomb's limit
   double virial_total() const { return virial[0] + virial[1] + virial[2]; }
 };
 
@@ -70,6 +72,20 @@ class System {
   /// (background damping included). For steppers that fuse that setting into their own pass
   /// over the particles (VelocityVerlet); everything else about compute_forces() holds.
   void add_contact_forces(const Vec3* v);
+  /// The contact part of a frictional step (frictional() only): like add_contact_forces(v), the
+  /// dashpots at velocities v and angular velocities w, torques added to particles.torque (set
+  /// by the caller), and each contact's tangential spring advanced by the motion over the step
+  /// of length dt at the velocities v_step, w_step (laws/tangential.hpp). add_contact_forces(v)
+  /// and compute_forces() evaluate a frictional system with the springs as they are (dt = 0).
+  void add_frictional_contact_forces(const Vec3* v, const Vec3* w, const Vec3* v_step, const Vec3* w_step, double dt);
+  /// True when the system was built with friction (material.friction > 0): particles rotate,
+  /// contacts keep tangential springs, the force loop is the frictional one, on one thread.
+  bool frictional() const { return particles.rotates(); }
+  /// The tangential springs (frictional systems; empty otherwise).
+  const ContactHistory& contact_history() const { return history_; }
+  ContactHistory& contact_history() { return history_; }
+  /// The rotational kinetic energy, J (0 for a frictionless system).
+  double rotational_energy() const;
   /// Asks the next compute_forces() to measure ForceStats in its pair loop (sampling steps):
   /// the statistics cost about a quarter of the pair loop, so steps that nobody samples skip them.
   void request_stats() { stats_requested_ = true; }
@@ -99,7 +115,8 @@ class System {
   /// Pressure P = tr(sigma)/3 (Pa) from the last force evaluation (contact part only).
   double pressure() const { return stats_.virial_total() / (3.0 * box.volume()); }
   /// Largest stable-by-default time step: min t_c / 50 over the pairs present (the law's
-  /// shortest collision: contact_law.hpp).
+  /// shortest collision: contact_law.hpp; with friction also the tangential mode's period,
+  /// CoulombTangential::contact_duration).
   double default_time_step(double fraction = 1.0 / 50.0) const;
   double min_contact_duration() const;
 
@@ -121,6 +138,7 @@ class System {
   SystemOptions opt_;
   std::unique_ptr<NeighborList> nlist_;
   std::unique_ptr<detail::ForceBlocks> blocks_;
+  ContactHistory history_;
   int last_blocks_ = 1;
   mutable ContactLaw law_{LinearSpringDashpot(Material{})};
   mutable Material law_material_;

@@ -27,8 +27,14 @@ void Material::validate() const {
   check("stiffness", stiffness, true, "kg/s^2");
   check("viscosity", viscosity, false, "kg/s");
   check("background_viscosity", background_viscosity, false, "kg/s");
+  check("friction", friction, false, "");
+  check("tangential_stiffness", tangential_stiffness, true, "");
+  check("tangential_viscosity", tangential_viscosity, false, "kg/s");
   const auto names = contact_law_names();
   if (std::find(names.begin(), names.end(), law) == names.end()) (void)make_contact_law(*this);  // throws, naming it
+  if (frictional() && law != LinearSpringDashpot::name)
+    throw std::invalid_argument("material: friction = " + gtext(friction) + " needs law = \"linear\" (law = \"" + law +
+                                "\" has no tangential spring)");
   if (law == HertzTsuji::name) {
     check("hertz_stiffness", hertz_stiffness, true, "Pa");
     check("hertz_max_overlap", hertz_max_overlap, true, "");

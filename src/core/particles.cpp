@@ -13,6 +13,7 @@ void apply(std::vector<T>& v, const std::vector<std::uint32_t>& perm) {
 void Particles::permute(const std::vector<std::uint32_t>& perm) {
   apply(position, perm); apply(velocity, perm); apply(force, perm);
   apply(radius, perm); apply(inv_mass, perm); apply(species, perm); apply(id, perm);
+  if (rotates()) { apply(omega, perm); apply(torque, perm); }
 }
 
 }  // namespace granmix

@@ -34,6 +34,19 @@ void Snapshot::validate() const {
         throw std::invalid_argument("/particles/velocity has a non-finite value (particle " + std::to_string(i) + ")");
     }
   }
+  auto finite = [](const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+  if (!angular_velocity.empty() && angular_velocity.size() != n)
+    throw std::invalid_argument("/granmix/rotation/angular_velocity has " + std::to_string(angular_velocity.size()) +
+                                " rows, /particles/position " + std::to_string(n));
+  for (std::size_t i = 0; i < angular_velocity.size(); ++i)
+    if (!finite(angular_velocity[i]))
+      throw std::invalid_argument("/granmix/rotation/angular_velocity has a non-finite value (particle " + std::to_string(i) + ")");
+  for (const ContactRecord& c : contacts) {
+    if (!(c.i >= 0 && c.i < c.j && c.j < std::int64_t(n)))
+      throw std::invalid_argument("/granmix/contacts/pair (" + std::to_string(c.i) + ", " + std::to_string(c.j) +
+                                  ") is not two particle indices i < j < " + std::to_string(n));
+    if (!finite(c.xi)) throw std::invalid_argument("/granmix/contacts/spring has a non-finite value");
+  }
   try {
     material.validate();
   } catch (const std::exception& e) {

@@ -7,6 +7,7 @@
 
 #include "granmix/contact_law.hpp"
 #include "core/force_blocks.hpp"
+#include "core/friction_loop.hpp"
 #include "core/pair_loop.hpp"
 #include "granmix/parallel_for.hpp"
 #include "granmix/threads.hpp"
@@ -33,6 +34,14 @@ System::System(const Snapshot& s, SystemOptions opt) : opt_(std::move(opt)) {
     particles.id[i] = std::int64_t(i);
   }
   reset_masses();
+  if (material.frictional()) {
+    particles.enable_rotation();
+    if (!s.angular_velocity.empty())
+      for (std::size_t i = 0; i < n; ++i) particles.omega[i] = s.angular_velocity[i];
+    history_.set_records(s.contacts);
+  } else if (!s.angular_velocity.empty() || !s.contacts.empty()) {
+    throw std::invalid_argument("snapshot: angular velocities or contact springs in a frictionless material (friction = 0)");
+  }
   const double rmin = n ? *std::min_element(particles.radius.begin(), particles.radius.end()) : 0.0;
   if (opt_.skin_factor < 0) throw std::invalid_argument("skin_factor must be >= 0");
   if (!(opt_.near_fraction >= 0)) throw std::invalid_argument("near_fraction must be >= 0");
@@ -174,10 +183,43 @@ void System::compute_forces() {
   parallel_for(n, step_threads(), [&](std::size_t i0, std::size_t i1) {
     for (std::size_t i = i0; i < i1; ++i) f[i] = -gb * v[i];
   });
+  if (frictional()) std::fill(particles.torque.begin(), particles.torque.end(), Vec3{});  // no damping of rotation
   add_contact_forces(v);
 }
 
+// Not inlined: add_contact_forces() calls it on its frictional branch, and inlined there it made
+// GCC stop inlining the frictionless pair loop into add_contact_forces() (6% slower on W1).
+[[gnu::noinline]] void System::add_frictional_contact_forces(const Vec3* v, const Vec3* w, const Vec3* v_step,
+                                                             const Vec3* w_step, double dt) {
+  if (!frictional()) throw std::logic_error("System: add_frictional_contact_forces on a frictionless system");
+  nlist_->set_threads(step_threads());
+  if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
+      (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
+    sort_due_ = true;
+  history_.align(*nlist_, particles);
+  const ContactLaw& law = contact_law();
+  const auto& lin = std::get<LinearSpringDashpot>(law);
+  const CoulombTangential tl(material);
+  const detail::FrictionInputs in{v, w, v_step, w_step, dt};
+  Vec3* f = particles.force.data();
+  Vec3* tq = particles.torque.data();
+  last_blocks_ = 1;
+  if (stats_requested_) {
+    stats_ = detail::friction_loop<true, true>(*nlist_, particles, in, box, lin, tl, history_.springs(), f, tq);
+    stats_valid_ = true;
+  } else {
+    detail::friction_loop<true, false>(*nlist_, particles, in, box, lin, tl, history_.springs(), f, tq);
+    stats_valid_ = false;
+  }
+  stats_requested_ = false;
+}
+
 void System::add_contact_forces(const Vec3* v) {
+  if (frictional()) [[unlikely]] {
+    const Vec3* w = particles.omega.data();
+    add_frictional_contact_forces(v, w, v, w, 0.0);
+    return;
+  }
   nlist_->set_threads(step_threads());
   if (nlist_->update(box, particles) && opt_.sort_every_rebuilds > 0 &&
       (nlist_->rebuilds() == 1 || nlist_->rebuilds() >= last_sort_rebuild_ + std::size_t(opt_.sort_every_rebuilds)))
@@ -204,6 +246,21 @@ void System::add_contact_forces(const Vec3* v) {
 }
 
 const ForceStats& System::stats() const {
+  if (!stats_valid_ && frictional()) {
+    const Vec3* v = particles.velocity.data();
+    const Vec3* w = particles.omega.data();
+    const detail::FrictionInputs in{v, w, v, w, 0.0};
+    // springs as they are (read only); none yet if no force evaluation aligned them
+    std::vector<Vec3> none;
+    Vec3* xi = const_cast<Vec3*>(history_.springs());
+    if (history_.size() != nlist_->near().pairs.size()) {
+      none.assign(nlist_->near().pairs.size(), Vec3{});
+      xi = none.data();
+    }
+    stats_ = detail::friction_loop<false, true>(*nlist_, particles, in, box, std::get<LinearSpringDashpot>(contact_law()),
+                                                CoulombTangential(material), xi, nullptr, nullptr);
+    stats_valid_ = true;
+  }
   if (!stats_valid_) {
     // measured from the current state by a separate pass (same list, same positions; the
     // dashpot part of the virial uses the current velocities)
@@ -218,6 +275,13 @@ double System::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < particles.size(); ++i)
     e += 0.5 * norm2(particles.velocity[i]) / particles.inv_mass[i];
+  return e;
+}
+
+double System::rotational_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < particles.omega.size(); ++i)
+    e += 0.5 * norm2(particles.omega[i]) / particles.inv_inertia(i);
   return e;
 }
 
@@ -239,7 +303,11 @@ double System::min_contact_duration() const {
       else if (m < m2) m2 = m;
     }
     if (!std::isfinite(m2)) m2 = m1;
-    return std::get<LinearSpringDashpot>(law).contact_duration(Material::reduced_mass(m1, m2));
+    const double mij = Material::reduced_mass(m1, m2);
+    const double tn = std::get<LinearSpringDashpot>(law).contact_duration(mij);
+    // the tangential mode of a frictional contact: pi sqrt(2 m_ij / (7 k_t)), the same
+    // lightest pair (laws/tangential.hpp); equal to the undamped t_c for k_t / k = 2/7
+    return material.frictional() ? std::min(tn, CoulombTangential(material).contact_duration(mij)) : tn;
   }
   // Other laws also depend on the radii: the shortest over every pair of the distinct
   // (radius, mass) classes (a bidisperse packing has two; beyond 64 classes, a lower bound from
@@ -301,6 +369,11 @@ Snapshot System::snapshot() const {
     s.velocity[i] = particles.velocity[k];
     s.radius[i] = particles.radius[k];
     s.species[i] = particles.species[k];
+  }
+  if (frictional()) {
+    s.angular_velocity.resize(n);
+    for (std::size_t k = 0; k < n; ++k) s.angular_velocity[std::size_t(particles.id[k])] = particles.omega[k];
+    s.contacts = history_.records();
   }
   s.material = material;
   s.time = time;

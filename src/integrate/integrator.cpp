@@ -48,6 +48,7 @@ void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
   // same pass, with that step's dt/2: v(t) = v(t-dt/2) + (dt_prev/2) a(t), exactly as its own
   // pass would have.
   const double hp = pending_h_;
+  const bool pending = kick_pending_;
   const int threads = sys.step_threads();  // per particle: the same result on any number
   auto drift = [&](auto deform_tag, auto pending_tag) {
     constexpr bool kDeform = decltype(deform_tag)::value;
@@ -84,10 +85,34 @@ void VelocityVerlet::advance(System& sys, double dt, bool leave_kick) {
                               : (kick_pending_ ? drift(std::false_type{}, std::true_type{})
                                                : drift(std::false_type{}, std::false_type{}));
   kick_pending_ = false;
+  if (p.rotates()) {
+    // rotation (frictional systems): the same kick, with the torques and I = (2/5) m r^2; no
+    // background damping acts on it (the torque array starts at zero, the contacts add theirs)
+    wpred_.resize(n);
+    Vec3* w = p.omega.data();
+    Vec3* tq = p.torque.data();
+    Vec3* wp = wpred_.data();
+    parallel_for(n, threads, [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double ii = p.inv_inertia(i);
+        Vec3 u = w[i];
+        if (pending) u += (hp * ii) * tq[i];
+        const Vec3 k = (h * ii) * tq[i];
+        w[i] = u + k;
+        wp[i] = w[i] + k;
+        tq[i] = Vec3{};
+      }
+    });
+  }
   // every particle moved by dt |v_half| (peculiar; the affine part the list handles itself):
   // tell the list, so it can skip its displacement check while that cannot matter
   sys.neighbor_list().report_motion_bound(dt * std::sqrt(vmax2) * (deform ? std::max({s.x, s.y, s.z}) : 1.0));
-  sys.add_contact_forces(vp);
+  if (p.rotates()) {
+    // springs advance with the motion of the step (v(t+dt/2), w(t+dt/2)); dashpots see vp, wp
+    sys.add_frictional_contact_forces(vp, wpred_.data(), v, p.omega.data(), dt);
+  } else {
+    sys.add_contact_forces(vp);
+  }
   kick_pending_ = true;
   pending_h_ = h;
   if (!leave_kick) sync(sys);
@@ -110,6 +135,13 @@ void VelocityVerlet::sync(System& sys) {
       v[i].x += a * f[i].x, v[i].y += a * f[i].y, v[i].z += a * f[i].z;
     }
   });
+  if (p.rotates()) {
+    Vec3* w = p.omega.data();
+    const Vec3* tq = p.torque.data();
+    parallel_for(n, threads, [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) w[i] += (h * p.inv_inertia(i)) * tq[i];
+    });
+  }
   kick_pending_ = false;
 }
 

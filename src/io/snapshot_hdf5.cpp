@@ -603,6 +603,33 @@ void read_material(const Source& src, hid_t f, const char* group, Material& m) {
   get("hertz_stiffness", m.hertz_stiffness);
   get("hertz_restitution", m.hertz_restitution);
   get("hertz_max_overlap", m.hertz_max_overlap);
+  // friction (absent in frictionless files and in those written before friction: mu = 0)
+  get("friction", m.friction);
+  get("tangential_stiffness", m.tangential_stiffness);
+  get("tangential_viscosity", m.tangential_viscosity);
+}
+
+// A frictional state's rotation and springs (/granmix/rotation, /granmix/contacts); absent in
+// frictionless files.
+void read_friction(const Source& src, hid_t f, Snapshot& s, const std::string& pos, std::size_t n) {
+  const std::string av = "/granmix/rotation/angular_velocity", pair = "/granmix/contacts/pair",
+                    spring = "/granmix/contacts/spring";
+  if (H5Lexists(f, "/granmix/rotation", H5P_DEFAULT) > 0) {
+    check_path(src, f, av);
+    std::size_t rows = 0;
+    s.angular_velocity = to_vec3(read_dataset<double>(src, f, av.c_str(), H5T_NATIVE_DOUBLE, {kN, 3}, rows, &pos, n));
+  }
+  H5Eclear2(H5E_DEFAULT);
+  if (H5Lexists(f, "/granmix/contacts", H5P_DEFAULT) > 0) {
+    check_path(src, f, pair);
+    std::size_t m = 0, m2 = 0;
+    const auto ij = read_dataset<long long>(src, f, pair.c_str(), H5T_NATIVE_LLONG, {kN, 2}, m);
+    check_path(src, f, spring);
+    const auto xi = to_vec3(read_dataset<double>(src, f, spring.c_str(), H5T_NATIVE_DOUBLE, {kN, 3}, m2, &pair, m));
+    s.contacts.resize(m);
+    for (std::size_t k = 0; k < m; ++k) s.contacts[k] = ContactRecord{ij[2 * k], ij[2 * k + 1], xi[k]};
+  }
+  H5Eclear2(H5E_DEFAULT);
 }
 
 // A step count stored as any number, in range of int64.
@@ -731,6 +758,7 @@ void read_v2(const Source& src, hid_t f, Snapshot& s) {
     check_link_target(src, f, "granmix", "/granmix");
     if (H5Lexists(f, "/granmix/material", H5P_DEFAULT) > 0) read_material(src, f, "/granmix/material", s.material);
     H5Eclear2(H5E_DEFAULT);
+    read_friction(src, f, s, pos, n);
     if (H5Lexists(f, "/granmix/state", H5P_DEFAULT) > 0) {
       check_link_target(src, f, "/granmix/state", "/granmix/state");
       H5Id g(H5Oopen(f, "/granmix/state", H5P_DEFAULT), H5Oclose);
@@ -881,7 +909,31 @@ void write_snapshot(const std::string& path, const Snapshot& s) {
           attr_double(path, g, "hertz_restitution", &s.material.hertz_restitution, 1);
           attr_double(path, g, "hertz_max_overlap", &s.material.hertz_max_overlap, 1);
         }
+        if (s.material.frictional()) {
+          attr_double(path, g, "friction", &s.material.friction, 1);
+          attr_double(path, g, "tangential_stiffness", &s.material.tangential_stiffness, 1);
+          attr_double(path, g, "tangential_viscosity", &s.material.tangential_viscosity, 1);
+        }
         close_group(path, g, "/granmix/material");
+      }
+      if (!s.angular_velocity.empty()) {
+        Id g(make_group(path, gm, "rotation"), H5Gclose);
+        dataset(path, g, "angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, s.angular_velocity.data(), {n, 3},
+                "rad s-1");
+        close_group(path, g, "/granmix/rotation");
+      }
+      if (!s.contacts.empty()) {
+        const hsize_t m = s.contacts.size();
+        std::vector<long long> ij(2 * m);
+        std::vector<Vec3> xi(m);
+        for (std::size_t k = 0; k < m; ++k) {
+          ij[2 * k] = s.contacts[k].i, ij[2 * k + 1] = s.contacts[k].j;
+          xi[k] = s.contacts[k].xi;
+        }
+        Id g(make_group(path, gm, "contacts"), H5Gclose);
+        dataset(path, g, "pair", H5T_STD_I64LE, H5T_NATIVE_LLONG, ij.data(), {m, 2});
+        dataset(path, g, "spring", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, xi.data(), {m, 3}, "m");
+        close_group(path, g, "/granmix/contacts");
       }
       {
         Id g(make_group(path, gm, "state"), H5Gclose);

@@ -156,7 +156,13 @@ std::vector<ConfigKey> make_keys() {
       number("material", "hertz_max_overlap", GM_FIELD(material.hertz_max_overlap), closed(1e-4, 0.5), "",
              "hertz law: largest overlap / smaller radius; sets dt (the stiffest contact) and stops a run beyond it"),
       number("material", "background_viscosity", GM_FIELD(material.background_viscosity), closed(0, 1e12), "kg/s",
-             "gamma_b, drag -gamma_b v on every particle"),
+             "gamma_b, drag -gamma_b v on every particle (translation only; rotation has none)"),
+      number("material", "friction", GM_FIELD(material.friction), closed(0, 10), "",
+             "mu, Coulomb friction |f_t| <= mu f_n (linear law); 0: frictionless, no rotation"),
+      number("material", "tangential_stiffness", GM_FIELD(material.tangential_stiffness), closed(1e-3, 10), "",
+             "k_t / k, tangential spring of a frictional contact (2/7: tangential period = normal period)"),
+      number("material", "tangential_viscosity", GM_FIELD(material.tangential_viscosity), closed(0, 1e12), "kg/s",
+             "gamma_t, tangential dashpot of a frictional contact"),
 
       number("protocol", "nu_init", GM_FIELD(protocol.nu_init), open(0, 0.5), "",
              "volume fraction of the random gas (random insertion)"),
@@ -419,6 +425,9 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
   if (mat.law == LinearSpringDashpot::name && !(mat.viscosity * mat.viscosity < 4.0 * mat.stiffness * mij))
     bad("material.viscosity = " + num(mat.viscosity) + " kg/s: overdamps the contact of two B spheres (" + nb +
         "): must be below 2 sqrt(k m_BB) = " + approx(2.0 * std::sqrt(mat.stiffness * mij)) + " kg/s");
+  if (mat.frictional() && mat.law != LinearSpringDashpot::name)
+    bad("material.friction = " + num(mat.friction) + ": needs material.law = \"linear\" (law \"" + mat.law +
+        "\" has no tangential spring)");
   const auto& p = c.protocol;
   if (!(p.nu_init < p.nu_0))
     bad("protocol.nu_0 = " + num(p.nu_0) + ": must be above protocol.nu_init = " + num(p.nu_init));

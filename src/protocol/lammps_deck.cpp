@@ -132,6 +132,9 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
   if (mat.law != "linear")
     throw std::invalid_argument("lammps-deck: material.law = \"" + mat.law +
                                 "\": the deck writes the linear spring-dashpot law only (pair granular hooke)");
+  if (mat.frictional())
+    throw std::invalid_argument("lammps-deck: material.friction = " + g17(mat.friction) +
+                                ": the deck writes frictionless contacts only (no tangential history)");
   if (P.mass_scaling != 1.0)
     throw std::invalid_argument("lammps-deck: protocol.mass_scaling = " + g17(P.mass_scaling) +
                                 ": the deck runs the paper's physics only (mass_scaling = 1)");

@@ -71,7 +71,8 @@ void Driver::check_and_sample(const std::string& stage, double fraction) {
   const ForceStats& st = sys_.stats();
   std::string cause, cure;
   const double lim = with_law(sys_.contact_law(), [](const auto& l) { return l.max_overlap_ratio(); });
-  if (!std::isfinite(ke) || !std::isfinite(st.potential)) {
+  // a frictional system: the rotational energy too (its tangential springs are in the potential)
+  if (!std::isfinite(ke) || !std::isfinite(st.potential) || (sys_.frictional() && !std::isfinite(sys_.rotational_energy()))) {
     cause = "non-finite energy";
   } else if (st.max_overlap_ratio > lim) {
     cause = "an overlap of " + gtext(st.max_overlap_ratio) + " of the smaller radius";
