@@ -1,0 +1,96 @@
+// `granmix run` with friction (material.friction = 0.1), interrupted after the preparation's and
+// after the loading's checkpoint (the test hook GRANMIX_TEST_KILL_AFTER) and run again: the same
+// states as an uninterrupted run, bit for bit, with their angular velocities and springs
+// (docs/format.md /granmix/rotation, /granmix/contacts), the same p-V rows and states.csv.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "granmix/snapshot_hdf5.hpp"
+
+namespace fs = std::filesystem;
+using namespace granmix;
+
+namespace {
+
+const char* kConfig =
+    "[mixture]\nn_a = 120\nn_b = 6\n[material]\nfriction = 0.1\n[protocol]\nnu_states = [0.72, 0.80]\n"
+    "remove_fines_state = false\nbulk_modulus_crosscheck = false\n";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int run(const fs::path& cfg, const fs::path& out, const std::string& env = "") {
+  const std::string cmd = env + " " + GRANMIX_EXE + " run " + cfg.string() + " --out " + out.string() + " --quiet > " +
+                          out.string() + ".log 2>&1";
+  return std::system(cmd.c_str());
+}
+
+// states.csv without the columns that are timings (names containing "seconds")
+std::string table_without_timings(const fs::path& csv) {
+  std::istringstream in(slurp(csv));
+  std::string line, out;
+  std::vector<bool> keep;
+  for (bool header = true; std::getline(in, line); header = false) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    if (header)
+      for (const auto& c : cells) keep.push_back(c.find("seconds") == std::string::npos);
+    for (std::size_t k = 0; k < cells.size() && k < keep.size(); ++k)
+      if (keep[k]) out += cells[k] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+bool same(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].x != b[i].x || a[i].y != b[i].y || a[i].z != b[i].z) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(FrictionRun, ResumedFromCheckpointsGivesTheStatesOfAnUninterruptedRunBitForBit) {
+  const fs::path base = fs::temp_directory_path() / ("granmix_test_friction_run_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = base / "run.toml";
+  std::ofstream(cfg) << kConfig;
+  const fs::path ref = base / "ref";
+  ASSERT_EQ(run(cfg, ref), 0) << slurp(ref.string() + ".log");
+  for (const std::string at : {"prepared.h5", "unload_nu0.8000.h5"}) {
+    const fs::path out = base / ("after_" + at);
+    ASSERT_NE(run(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at << ": the hook did not stop the run";
+    ASSERT_EQ(run(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
+    EXPECT_EQ(table_without_timings(out / "states.csv"), table_without_timings(ref / "states.csv")) << at;
+    EXPECT_EQ(slurp(out / "pv.csv"), slurp(ref / "pv.csv")) << at;
+    for (const char* f : {"state_nu0.8000.h5", "state_nu0.7200.h5"}) {
+      const Snapshot a = read_snapshot((out / f).string()), b = read_snapshot((ref / f).string());
+      EXPECT_EQ(a.material.friction, 0.1);
+      EXPECT_EQ(a.angular_velocity.size(), a.size()) << f;
+      EXPECT_GT(a.contacts.size(), 50u) << f;  // the springs are stored
+      EXPECT_TRUE(same(a.position, b.position)) << at << " " << f;
+      EXPECT_TRUE(same(a.velocity, b.velocity)) << at << " " << f;
+      EXPECT_TRUE(same(a.angular_velocity, b.angular_velocity)) << at << " " << f;
+      ASSERT_EQ(a.contacts.size(), b.contacts.size()) << at << " " << f;
+      for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+        EXPECT_EQ(a.contacts[k].i, b.contacts[k].i);
+        EXPECT_EQ(a.contacts[k].j, b.contacts[k].j);
+        EXPECT_TRUE(same({a.contacts[k].xi}, {b.contacts[k].xi})) << at << " " << f << " contact " << k;
+      }
+    }
+  }
+  fs::remove_all(base);
+}
