@@ -31,7 +31,9 @@ class Observer {
 };
 
 /// Net elastic force balance of a state: over the non-rattlers (>= 4 contacts, iteratively),
-/// max |F_i| / <|f_c|> with f_c the elastic contact forces k delta.
+/// max |F_i| / <|f_c|> with f_c the elastic contact forces k delta. A frictional system: over
+/// the particles with >= 2 contacts, max(|F_i|, |T_i| / r_i) / <|f_c|> with F_i, T_i the force
+/// and torque of its last evaluation (normal and tangential contact forces).
 struct StaticResidual {
   double max_force_ratio = 0.0;
   double mean_contact_force = 0.0;  ///< N

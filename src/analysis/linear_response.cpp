@@ -178,6 +178,10 @@ ContactNetwork build_contact_network(const Box& box, std::span<const Vec3> x, st
 }
 
 ContactNetwork build_contact_network(const Snapshot& s, int min_contacts, const std::string& detector) {
+  if (s.material.frictional())
+    throw std::invalid_argument("a frictional packing (material.friction = " + gtext(s.material.friction) +
+                                "): the contact network of linear response and of the equilibrium certificate "
+                                "models frictionless contacts only");
   return build_contact_network(s.box, s.position, s.radius, s.species, s.material, min_contacts, detector);
 }
 

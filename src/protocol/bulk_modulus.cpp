@@ -92,9 +92,10 @@ json modulus_columns(const Stages& st, const Snapshot& relaxed, double dnu_rel, 
   auto ok = [&](const std::string& m) { return out.value("K_" + m + "_ok", false); };
   const std::string other = P.bulk_modulus == "linear" ? "perturbation" : "linear";
   compute(P.bulk_modulus);
-  if (P.bulk_modulus_crosscheck) compute(other);
+  // no linear-response cross-check of a frictional packing: it models frictionless contacts
+  if (P.bulk_modulus_crosscheck && !relaxed.material.frictional()) compute(other);
   std::string method = P.bulk_modulus;
-  if (!ok(method)) {
+  if (!ok(method) && !relaxed.material.frictional()) {
     // never a silent failure: K from the other method if that one works, and K_method says so
     compute(other);
     if (ok(other)) {

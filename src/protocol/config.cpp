@@ -469,6 +469,18 @@ void validate_relations(const RunConfig& c, const std::string& nb_key) {
     bad("material.friction = " + num(mat.friction) + ": needs material.law = \"linear\" (law \"" + mat.law +
         "\" has no tangential spring)");
   const auto& p = c.protocol;
+  // a frictional packing is relaxed and measured only by what models its tangential springs and
+  // rotation: damped dynamics and the perturbation K (FIRE, the linear response and the KINSOL
+  // certificate model frictionless contacts)
+  if (mat.frictional() && p.relax_method != "damped")
+    bad("material.friction = " + num(mat.friction) + ": needs protocol.relax_method = \"damped\" (FIRE relaxes "
+        "without rotation and holds the tangential springs)");
+  if (mat.frictional() && p.bulk_modulus != "perturbation")
+    bad("material.friction = " + num(mat.friction) + ": needs protocol.bulk_modulus = \"perturbation\" (the linear "
+        "response models frictionless contacts)");
+  if (mat.frictional() && p.accept_polished)
+    bad("material.friction = " + num(mat.friction) + ": protocol.accept_polished needs the equilibrium certificate, "
+        "which models frictionless contacts");
   if (!(p.nu_init < p.nu_0))
     bad("protocol.nu_0 = " + num(p.nu_0) + ": must be above protocol.nu_init = " + num(p.nu_init));
   if (!(p.nu_0 < p.nu_max))

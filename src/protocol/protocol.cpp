@@ -20,7 +20,10 @@ StaticResidual static_residual(System& sys) {
     ov.push_back(o);
     contacts.push_back({o.i, o.j, o.overlap});
   });
-  const auto keep = non_rattler_mask(n, contacts);
+  // a frictional packing holds particles with 2 or 3 contacts too (the tangential forces balance
+  // them): its rattlers are those with fewer than 2
+  const bool frictional = sys.frictional();
+  const auto keep = non_rattler_mask(n, contacts, frictional ? 2 : 4);
   std::vector<Vec3> f(n);
   double fsum = 0.0;
   std::size_t nc = 0;
@@ -39,6 +42,19 @@ StaticResidual static_residual(System& sys) {
   r.contacts = nc;
   r.mean_contact_force = nc ? fsum / double(nc) : 0.0;
   double fmax = 0.0;
+  if (frictional) {
+    // balance of the normal and the tangential contact forces and of their torques: the System's
+    // own force and torque of its last evaluation (dashpots and drag vanish at rest), the torque
+    // over the radius as a force; the normal forces alone do not balance a frictional packing
+    const auto& P = sys.particles;
+    for (std::size_t i = 0; i < n; ++i)
+      if (keep[i]) {
+        ++r.non_rattlers;
+        fmax = std::max({fmax, norm(P.force[i]), norm(P.torque[i]) / P.radius[i]});
+      }
+    r.max_force_ratio = r.mean_contact_force > 0 ? fmax / r.mean_contact_force : 0.0;
+    return r;
+  }
   for (std::size_t i = 0; i < n; ++i)
     if (keep[i]) { ++r.non_rattlers; fmax = std::max(fmax, norm(f[i])); }
   r.max_force_ratio = r.mean_contact_force > 0 ? fmax / r.mean_contact_force : 0.0;

@@ -372,9 +372,13 @@ std::vector<json> run_protocol_locked(const RunConfig& cfg, const std::string& o
     progress.state_started(tag);
     const Snapshot captured = read_snapshot(paths.unload_snapshot(nu));
     progress.begin_stage("relax " + tag, nu);
-    StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, &opt.certify, opt.relax_further);
+    // the certificate and the elastic tensor (linear response) model frictionless contacts: a
+    // frictional state has neither (docs/user-guide.md, "Friction")
+    const bool frictional = st.cfg.material.frictional();
+    StateResult res = relax_and_measure(st, captured, P.dnu / nu, tag, frictional ? nullptr : &opt.certify,
+                                        opt.relax_further);
     json row = flatten(res.row);
-    if (P.elastic_tensor) row.update(elastic_tensor_columns(st, res.relaxed));
+    if (P.elastic_tensor && !frictional) row.update(elastic_tensor_columns(st, res.relaxed));
     if (P.remove_fines_state) add_beta1_limit(st, res.relaxed, nu, paths, row);
     add_mixture_columns(M, nu, unloaded, row);
     write_state(paths, nu, res.relaxed, row);

@@ -3,6 +3,8 @@
 // states as an uninterrupted run, bit for bit, with their angular velocities and springs
 // (docs/format.md /granmix/rotation, /granmix/contacts), the same p-V rows and states.csv.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -20,7 +22,7 @@ namespace {
 
 const char* kConfig =
     "[mixture]\nn_a = 120\nn_b = 6\n[material]\nfriction = 0.1\n[protocol]\nnu_states = [0.72, 0.80]\n"
-    "remove_fines_state = false\nbulk_modulus_crosscheck = false\n";
+    "remove_fines_state = false\nbulk_modulus_crosscheck = false\nrelax_method = \"damped\"\n";
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);
@@ -70,6 +72,34 @@ TEST(FrictionRun, ResumedFromCheckpointsGivesTheStatesOfAnUninterruptedRunBitFor
   std::ofstream(cfg) << kConfig;
   const fs::path ref = base / "ref";
   ASSERT_EQ(run(cfg, ref), 0) << slurp(ref.string() + ".log");
+  {
+    // every state relaxed to the force tolerance, by a residual that counts the tangential forces
+    // and torques (normal forces alone left a residual of ~0.75 <|f_c|> and ran to relax_max_tc),
+    // and no column of a frictionless method (linear response, certificate, elastic tensor)
+    std::ifstream in(ref / "states.csv");
+    std::string header, line;
+    std::getline(in, header);
+    std::vector<std::string> cols;
+    for (std::stringstream hs(header); std::getline(hs, line, ',');) cols.push_back(line);
+    auto col = [&](const std::string& name) {
+      const auto it = std::find(cols.begin(), cols.end(), name);
+      return it == cols.end() ? -1 : int(it - cols.begin());
+    };
+    ASSERT_GE(col("relax_converged"), 0);
+    ASSERT_GE(col("relax_force_ratio"), 0);
+    EXPECT_EQ(col("K_linear"), -1);
+    EXPECT_EQ(col("eq_passes"), -1);
+    EXPECT_EQ(col("C11"), -1);
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> v;
+      for (std::stringstream ls(line); std::getline(ls, header, ',');) v.push_back(header);
+      EXPECT_EQ(v[col("relax_converged")], "1") << line;
+      EXPECT_LT(std::stod(v[col("relax_force_ratio")]), 1e-6) << line;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 2);
+  }
   for (const std::string at : {"prepared.h5", "unload_nu0.8000.h5"}) {
     const fs::path out = base / ("after_" + at);
     ASSERT_NE(run(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at << ": the hook did not stop the run";

@@ -201,3 +201,20 @@ TEST(LinearResponse, DISABLED_AgainstPerturbationAcrossNu) {
     }
   }
 }
+
+TEST(LinearResponse, AFrictionalPackingIsRefusedByName) {
+  // the network keeps normal springs only: a frictional packing's tangential springs would be
+  // missing from K, the tensor and the certificate, so each refuses it instead of answering
+  Snapshot s = eqtest::sc_lattice(3, eqtest::kR, 1e-5);
+  s.material = eqtest::elastic_material();
+  EXPECT_NO_THROW(build_contact_network(s));
+  s.material.friction = 0.1;
+  try {
+    build_contact_network(s);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("material.friction = 0.1"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(linear_bulk_modulus(s), std::invalid_argument);
+  EXPECT_THROW(linear_elastic_tensor(s), std::invalid_argument);
+}

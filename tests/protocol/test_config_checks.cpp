@@ -105,3 +105,24 @@ TEST(ConfigMemory, ASweepCountsTheRunsItRunsAtOnce) {
     EXPECT_HAS(e.what(), "sweep.jobs = 2");
   }
 }
+
+TEST(ConfigChecks, AFrictionalRunRefusesTheFrictionlessMethods) {
+  const std::string f = "[material]\nfriction = 0.1\n[protocol]\n";
+  EXPECT_NO_THROW(parse_config(f + "relax_method = \"damped\"\n", "f.toml", Check::run));
+  const std::pair<const char*, const char*> bad[] = {
+      {"", "protocol.relax_method = \"damped\""},  // the default, FIRE
+      {"relax_method = \"damped\"\nbulk_modulus = \"linear\"\n", "protocol.bulk_modulus = \"perturbation\""},
+      {"relax_method = \"damped\"\naccept_polished = true\n", "protocol.accept_polished"},
+  };
+  for (const auto& [extra, text] : bad) {
+    try {
+      parse_config(f + extra, "f.toml", Check::run);
+      ADD_FAILURE() << "no error for: " << extra;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_HAS(e.what(), "material.friction = 0.1");
+      EXPECT_HAS(e.what(), text);
+    }
+  }
+  // frictionless: FIRE and the linear K as before
+  EXPECT_NO_THROW(parse_config("[protocol]\nbulk_modulus = \"linear\"\n", "f.toml", Check::run));
+}
