@@ -27,7 +27,9 @@ import argparse
 import csv
 import math
 import os
+import subprocess
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import study_runner  # noqa: E402
@@ -50,7 +52,36 @@ SETTINGS = [
     ("relax_method", "protocol", "relax_method", ["damped"]),  # default "fire"
     ("skin", "protocol", "skin", [0.2, 1.0]),  # default 0.4: the control, no physical effect
     ("n_a", "mixture", "n_a", [500]),  # default 1000, N_B scaled with it: unpaired
+    # protocol.preset: its shortcuts together, written out as the keys it sets (resolved by the
+    # --bin binary's `granmix config`, so that the study's frozen binary need not know presets)
+    ("preset", "protocol", "preset", ["fast", "draft"]),
 ]
+PRESET_KEYS = ("dt_fraction", "relax_force_tol", "strain_rate_tc")
+_presets = {}
+
+
+def preset_lines(name):
+    """The [protocol] lines of the preset `name`, as `granmix config` resolves it."""
+    if name not in _presets:
+        with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
+            f.write('[protocol]\npreset = "%s"\n' % name)
+        try:
+            out = subprocess.run([BIN[0], "config", f.name], capture_output=True, text=True, check=True).stdout
+        finally:
+            os.unlink(f.name)
+        section, lines = None, []
+        for line in out.splitlines():
+            if line.startswith("["):
+                section = line.strip()
+            elif section == "[protocol]" and line.split(" = ")[0] in PRESET_KEYS:
+                lines.append(line)
+        if len(lines) != len(PRESET_KEYS):
+            sys.exit("accuracy_study: `granmix config` did not resolve preset %r (got %s)" % (name, lines))
+        _presets[name] = lines
+    return _presets[name]
+
+
+BIN = ["build/release/granmix"]
 REFERENCE = {"dt_fraction": 0.02, "relax_force_tol": 1e-6, "strain_rate_tc": 1e-4, "mass_scaling": 1,
              "relax_method": "fire", "skin": 0.4, "n_a": 1000, "bulk_modulus": "perturbation"}
 QUANTITIES = ["K", "p", "C_star", "nu_star", "rattler_fraction", "nu_c"]
@@ -82,7 +113,9 @@ def config_text(system, seed, section=None, key=None, value=None):
              "[mixture]"]
     lines += ["%s = %s" % (k, v) for k, v in mix.items()] + ["seed = %d" % seed, "", "[protocol]",
                                                             "nu_states = [%s]" % ", ".join(map(str, NU_STATES))]
-    if section == "protocol":
+    if section == "protocol" and key == "preset":
+        lines += preset_lines(value)
+    elif section == "protocol":
         lines.append("%s = %s" % (key, value_text(value)))
     return "\n".join(lines) + "\n"
 
@@ -209,13 +242,30 @@ def report(args):
         w.writerow(["system", "setting", "value", "quantity", "nu", "shift", "stderr", "n_seeds"])
         for r in by_nu:
             w.writerow([fmt(x) for x in r])
+    # every finished run's states, so that the table outlives the run directories
+    runs_path = os.path.join(os.path.dirname(os.path.abspath(args.csv)), "runs.csv")
+    with open(runs_path, "w", newline="") as f:
+        w = csv.writer(f)
+        cols = ["K", "p", "C_star", "nu_star", "rattler_fraction", "nu_c", "K_linear", "K_perturbation"]
+        w.writerow(["system", "setting", "value", "seed", "nu"] + cols + ["cpu_s"])
+        for system in args.systems:
+            variants = [(None, None)] + [(st, v) for st, _, _, v in settings_for(system)]
+            for setting, value in variants:
+                for seed in args.seeds:
+                    got = read_run(run_dir(args.out, system, setting, value, seed))
+                    if not got:
+                        continue
+                    rows, cpu = got
+                    for nu in sorted(rows):
+                        w.writerow([system, setting or "reference", "" if value is None else value, seed, nu] +
+                                   [fmt(number(rows[nu], c)) for c in cols] + [fmt(cpu)])
     print("%-5s %-16s %-8s %-16s %10s %9s %3s %8s %7s" % tuple(["system", "setting", "value", "quantity", "shift",
                                                                 "stderr", "n", "cpu_s", "speedup"]))
     for r in out_rows:
         sig = abs(r[4]) / r[5] if r[5] == r[5] and r[5] > 0 else float("nan")
         print("%-5s %-16s %-8s %-16s %+10.4f %9.4f %3d %8.1f %7.2f%s" % (r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7],
                                                                       r[8], "  *" if sig > 2 else ""))
-    print("(* |shift| > 2 stderr)  written: %s, %s" % (args.csv, by_nu_path))
+    print("(* |shift| > 2 stderr)  written: %s, %s, %s" % (args.csv, by_nu_path, runs_path))
 
 
 def main():
@@ -233,6 +283,7 @@ def main():
         if s not in SYSTEMS:
             sys.exit("accuracy_study: unknown system %r (known: %s)" % (s, ", ".join(SYSTEMS)))
     args.seeds = list(range(1, args.seeds + 1))
+    BIN[0] = args.bin
     failures = 0
     if not args.report_only:
         failures = run_all(args)

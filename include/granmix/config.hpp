@@ -34,6 +34,10 @@ struct MixtureConfig {
 };
 
 struct ProtocolConfig {
+  /// A named set of the shortcuts dt_fraction, relax_force_tol and strain_rate_tc, applied
+  /// before the file's own keys (which win): "paper" (the defaults), "fast", "draft"
+  /// (preset_protocol; docs/accuracy.md gives each one's measured shifts and speed-up).
+  std::string preset = "paper";
   double nu_init = 0.3;    ///< random gas
   double nu_0 = 0.64;      ///< end of the preparation compression and of unloading
   double nu_max = 0.82;
@@ -171,6 +175,12 @@ RunConfig with_settings(const RunConfig& c, const SweepSettings& s);
 /// "mixture.size_ratio = 0.25, mixture.x_s = 0.1"
 std::string settings_text(const SweepSettings& s);
 // ---- end sweeps over any keys ----
+
+/// The presets of protocol.preset, in order: "paper", "fast", "draft".
+const std::vector<std::string>& preset_names();
+/// Sets dt_fraction, relax_force_tol and strain_rate_tc of `p` to the preset `name` (and
+/// p.preset = name). Throws std::invalid_argument naming the presets for an unknown one.
+void preset_protocol(const std::string& name, ProtocolConfig& p);
 
 /// The keys whose values differ between a and b ("protocol.nu_states"), in config_keys() order;
 /// with_sweep = false leaves the [sweep] keys out (what identifies one run).

@@ -181,6 +181,9 @@ std::vector<ConfigKey> make_keys() {
       number("material", "tangential_viscosity", GM_FIELD(material.tangential_viscosity), closed(0, 1e12), "kg/s",
              "gamma_t, tangential dashpot of a frictional contact"),
 
+      choice("protocol", "preset", GM_FIELD(protocol.preset), preset_names(),
+             "dt_fraction, relax_force_tol, strain_rate_tc as a measured set (docs/accuracy.md); keys given "
+             "beside it win"),
       number("protocol", "nu_init", GM_FIELD(protocol.nu_init), open(0, 0.5), "",
              "volume fraction of the random gas (random insertion)"),
       number("protocol", "nu_0", GM_FIELD(protocol.nu_0), open(0, 0.95), "",
@@ -574,6 +577,9 @@ const ConfigKey& sweepable_key(const std::string& full, const std::string& where
     if (std::string(k.section) == "sweep")
       bad(where + ": " + full + " cannot be swept (a key of the sweep itself)");
     if (full == "mixture.seed") bad(where + ": mixture.seed cannot be swept: sweep.seeds gives the seeds of every point");
+    if (full == "protocol.preset")
+      bad(where + ": protocol.preset cannot be swept: sweep the settings it sets (protocol.dt_fraction, "
+                  "protocol.relax_force_tol, protocol.strain_rate_tc)");
     if (k.type == Type::numbers || k.type == Type::integers)
       bad(where + ": " + full + " cannot be swept (a list; sweep its entries as separate runs instead)");
     return k;
@@ -760,6 +766,32 @@ std::string ConfigKey::value_text(const RunConfig& c) const {
   return os.str();
 }
 
+const std::vector<std::string>& preset_names() {
+  static const std::vector<std::string> n{"paper", "fast", "draft"};
+  return n;
+}
+
+void preset_protocol(const std::string& name, ProtocolConfig& p) {
+  // the values and their measured shifts and speed-ups: docs/accuracy.md, "Presets"
+  const ProtocolConfig paper;
+  if (name == "paper") {
+    p.dt_fraction = paper.dt_fraction;  // t_c / 50
+    p.relax_force_tol = paper.relax_force_tol;
+    p.strain_rate_tc = paper.strain_rate_tc;
+  } else if (name == "fast") {
+    p.dt_fraction = 0.1;  // t_c / 10
+    p.relax_force_tol = 1e-4;
+    p.strain_rate_tc = paper.strain_rate_tc;
+  } else if (name == "draft") {
+    p.dt_fraction = 0.1;
+    p.relax_force_tol = 1e-4;
+    p.strain_rate_tc = 4e-4;
+  } else {
+    bad("protocol.preset = \"" + name + "\": unknown (\"paper\", \"fast\" or \"draft\")");
+  }
+  p.preset = name;
+}
+
 RunConfig parse_config(const std::string& text, const std::string& origin, Check check) {
   toml::table root;
   try {
@@ -785,6 +817,12 @@ RunConfig parse_config(const std::string& text, const std::string& origin, Check
     if (!node.is_table()) bad(at(node) + std::string(name.str()) + ": must be a table [" + std::string(name.str()) + "]");
   }
   const auto& keys = config_keys();
+  // a preset first: the keys given beside it replace its values (an unknown name is the
+  // error of its key, below)
+  if (auto name = root["protocol"]["preset"].value_exact<std::string>()) {
+    const auto& names = preset_names();
+    if (std::find(names.begin(), names.end(), *name) != names.end()) preset_protocol(*name, c.protocol);
+  }
   for (const char* s : kSections) {
     const toml::table* tbl = root[s].as_table();
     if (!tbl) continue;

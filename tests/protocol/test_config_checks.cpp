@@ -126,3 +126,37 @@ TEST(ConfigChecks, AFrictionalRunRefusesTheFrictionlessMethods) {
   // frictionless: FIRE and the linear K as before
   EXPECT_NO_THROW(parse_config("[protocol]\nbulk_modulus = \"linear\"\n", "f.toml", Check::run));
 }
+
+TEST(ConfigChecks, APresetSetsItsShortcutsAndAKeyBesideItWins) {
+  const RunConfig paper = parse_config("", "p.toml", Check::run);
+  EXPECT_EQ(paper.protocol.preset, "paper");
+  EXPECT_EQ(paper.protocol.dt_fraction, 0.02);
+  const RunConfig fast = parse_config("[protocol]\npreset = \"fast\"\n", "p.toml", Check::run);
+  EXPECT_EQ(fast.protocol.dt_fraction, 0.1);
+  EXPECT_EQ(fast.protocol.relax_force_tol, 1e-4);
+  EXPECT_EQ(fast.protocol.strain_rate_tc, 1e-4);
+  const RunConfig draft = parse_config("[protocol]\npreset = \"draft\"\n", "p.toml", Check::run);
+  EXPECT_EQ(draft.protocol.strain_rate_tc, 4e-4);
+  // a key given beside the preset wins, wherever it is written
+  const RunConfig mixed = parse_config("[protocol]\ndt_fraction = 0.05\npreset = \"fast\"\n", "p.toml", Check::run);
+  EXPECT_EQ(mixed.protocol.dt_fraction, 0.05);
+  EXPECT_EQ(mixed.protocol.relax_force_tol, 1e-4);
+  // the stored configuration reads back to the same settings
+  const RunConfig again = parse_config(to_toml(mixed), "p.toml", Check::run);
+  EXPECT_EQ(again.protocol.preset, "fast");
+  EXPECT_EQ(again.protocol.dt_fraction, 0.05);
+  EXPECT_EQ(again.protocol.relax_force_tol, 1e-4);
+  try {
+    parse_config("[protocol]\npreset = \"quick\"\n", "p.toml", Check::run);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_HAS(e.what(), "protocol.preset");
+    EXPECT_HAS(e.what(), "quick");
+  }
+  try {
+    parse_config("[sweep]\npoints = [{ \"protocol.preset\" = \"fast\" }]\n", "s.toml", Check::sweep);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_HAS(e.what(), "protocol.preset cannot be swept");
+  }
+}

@@ -75,7 +75,7 @@ TEST(ConfigKeys, DefaultsLieInTheirRangesAndEveryKeyIsDocumented) {
     if (k.type == ConfigKey::Type::string) EXPECT_FALSE(k.choices.empty()) << k.full_name();
     if (is_list(k)) EXPECT_GT(k.max_entries, 0u) << k.full_name();
   }
-  EXPECT_EQ(names.size(), 47u);  // a new key changes this, and docs/user-guide.md's table (config --list --markdown)
+  EXPECT_EQ(names.size(), 48u);  // a new key changes this, and docs/user-guide.md's table (config --list --markdown)
 }
 
 TEST(ConfigKeys, TheDetectorKeyOffersEveryDetector) {
