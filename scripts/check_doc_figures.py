@@ -173,5 +173,22 @@ check("trajectory every 10: MB", tmean("10", 3) / 1e6, 17.6, 0.05, ug, "17.6 MB 
 check("trajectory every 100: MB", tmean("100", 3) / 1e6, 1.8, 0.05, ug, "1.8 MB for the 70")
 check("trajectory XDMF KB per frame", tmean("10", 4) / 691 / 1e3, 2.4, 0.05, ug, "about 2.4 KB per frame")
 
+# the paired accuracy study (docs/accuracy.md, docs/data/accuracy/trade.csv)
+trade = {(r["system"], r["setting"], r["value"], r["quantity"]): r
+         for r in csv.DictReader(open(os.path.join(root, "docs/data/accuracy/trade.csv")))}
+acc = "docs/accuracy.md"
+def tr(setting, value, q, col):
+    return float(trade[("mono", setting, value, q)][col])
+check("dt t_c/10: speed-up", tr("dt_fraction", "0.1", "K", "speedup"), 2.96, 0.005, acc, "| dt = t_c/10 | 2.96 |")
+check("dt t_c/10: K shift (%)", 100 * tr("dt_fraction", "0.1", "K", "shift"), 0.64, 0.005, acc, "+0.64 +- 0.43")
+check("dt t_c/10: K stderr (%)", 100 * tr("dt_fraction", "0.1", "K", "stderr"), 0.43, 0.005, acc, "+0.64 +- 0.43")
+check("rate 4e-4: nu_c shift (%)", 100 * tr("strain_rate_tc", "0.0004", "nu_c", "shift"), -0.90, 0.005, acc, "**-0.90 +- 0.08**")
+check("rate 4e-4: speed-up", tr("strain_rate_tc", "0.0004", "nu_c", "speedup"), 2.13, 0.005, acc, "| strain rate 4e-4 | 2.13 |")
+check("tol 1e-4: K shift (%)", 100 * tr("relax_force_tol", "0.0001", "K", "shift"), 0.09, 0.005, acc, "**+0.09 +- 0.02**")
+check("skin 1.0: p shift (%)", 100 * tr("skin", "1", "p", "shift"), -0.74, 0.005, acc, "-0.74 +- 0.40")
+check("N_A 500: p shift (%)", 100 * tr("n_a", "500", "p", "shift"), 0.98, 0.005, acc, "**+0.98 +- 0.36**")
+check("K linear vs perturbation (%)", 100 * tr("bulk_modulus", "linear", "K", "shift"), 0.16, 0.005, acc, "+0.16 +- 0.27")
+check("seeds of the mono study", tr("dt_fraction", "0.1", "K", "n_seeds"), 6, 0, acc, "with 6 seeds")
+
 print(f"{failures} disagreement(s)")
 sys.exit(1 if failures else 0)
