@@ -14,46 +14,20 @@
 #include <string>
 
 #include "granmix/snapshot_hdf5.hpp"
+#include "support/cli_run.hpp"
 
 namespace fs = std::filesystem;
 using namespace granmix;
+
+using granmix::testing::csv_without_timings;
+using granmix::testing::run_granmix;
+using granmix::testing::slurp;
 
 namespace {
 
 const char* kConfig =
     "[mixture]\nn_a = 120\nn_b = 6\n[material]\nfriction = 0.1\n[protocol]\nnu_states = [0.72, 0.80]\n"
     "remove_fines_state = false\nbulk_modulus_crosscheck = false\nrelax_method = \"damped\"\n";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-int run(const fs::path& cfg, const fs::path& out, const std::string& env = "") {
-  const std::string cmd = env + " " + GRANMIX_EXE + " run " + cfg.string() + " --out " + out.string() + " --quiet > " +
-                          out.string() + ".log 2>&1";
-  return std::system(cmd.c_str());
-}
-
-// states.csv without the columns that are timings (names containing "seconds")
-std::string table_without_timings(const fs::path& csv) {
-  std::istringstream in(slurp(csv));
-  std::string line, out;
-  std::vector<bool> keep;
-  for (bool header = true; std::getline(in, line); header = false) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
-    if (header)
-      for (const auto& c : cells) keep.push_back(c.find("seconds") == std::string::npos);
-    for (std::size_t k = 0; k < cells.size() && k < keep.size(); ++k)
-      if (keep[k]) out += cells[k] + ",";
-    out += "\n";
-  }
-  return out;
-}
 
 bool same(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   if (a.size() != b.size()) return false;
@@ -71,7 +45,7 @@ TEST(FrictionRun, ResumedFromCheckpointsGivesTheStatesOfAnUninterruptedRunBitFor
   const fs::path cfg = base / "run.toml";
   std::ofstream(cfg) << kConfig;
   const fs::path ref = base / "ref";
-  ASSERT_EQ(run(cfg, ref), 0) << slurp(ref.string() + ".log");
+  ASSERT_EQ(run_granmix(cfg, ref), 0) << slurp(ref.string() + ".log");
   {
     // every state relaxed to the force tolerance, by a residual that counts the tangential forces
     // and torques (normal forces alone left a residual of ~0.75 <|f_c|> and ran to relax_max_tc),
@@ -102,9 +76,9 @@ TEST(FrictionRun, ResumedFromCheckpointsGivesTheStatesOfAnUninterruptedRunBitFor
   }
   for (const std::string at : {"prepared.h5", "unload_nu0.8000.h5"}) {
     const fs::path out = base / ("after_" + at);
-    ASSERT_NE(run(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at << ": the hook did not stop the run";
-    ASSERT_EQ(run(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
-    EXPECT_EQ(table_without_timings(out / "states.csv"), table_without_timings(ref / "states.csv")) << at;
+    ASSERT_NE(run_granmix(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at << ": the hook did not stop the run";
+    ASSERT_EQ(run_granmix(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
+    EXPECT_EQ(csv_without_timings(out / "states.csv"), csv_without_timings(ref / "states.csv")) << at;
     EXPECT_EQ(slurp(out / "pv.csv"), slurp(ref / "pv.csv")) << at;
     for (const char* f : {"state_nu0.8000.h5", "state_nu0.7200.h5"}) {
       const Snapshot a = read_snapshot((out / f).string()), b = read_snapshot((ref / f).string());

@@ -20,30 +20,20 @@
 #include <string>
 #include <vector>
 
+#include "support/cli_run.hpp"
 #include "granmix/run.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+using granmix::testing::run_granmix;
+using granmix::testing::slurp;
 
 namespace {
 
 const char* kConfig =
     "[mixture]\nn_a = 120\nn_b = 6\n[protocol]\nnu_states = [0.72, 0.80]\nremove_fines_state = false\n"
     "bulk_modulus_crosscheck = false\n";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-/// Exit status of `[env] granmix run CFG --out OUT --quiet`, its output in OUT.log.
-int run(const fs::path& cfg, const fs::path& out, const std::string& env = "") {
-  const std::string cmd = env + " " + GRANMIX_EXE + " run " + cfg.string() + " --out " + out.string() + " --quiet > " +
-                          out.string() + ".log 2>&1";
-  return std::system(cmd.c_str());
-}
 
 /// A directory of this process under the system's temporary directory (tests of other builds
 /// may run at the same time).
@@ -75,7 +65,7 @@ TEST(RunResume, FromEveryCheckpointGivesTheRowsOfAnUninterruptedRun) {
   const fs::path cfg = base / "run.toml";
   std::ofstream(cfg) << kConfig;
   const fs::path ref = base / "ref";
-  ASSERT_EQ(run(cfg, ref), 0) << slurp(ref.string() + ".log");
+  ASSERT_EQ(run_granmix(cfg, ref), 0) << slurp(ref.string() + ".log");
   const std::map<std::string, std::string> resumed_from{
       {"prepared.h5", "checkpoint/prepared.h5"},         {"unload_nu0.8000.h5", "checkpoint/prepared.h5"},
       {"unloaded.json", "checkpoint/unloaded.json"},     {"state_nu0.8000.json", "1 of 2 states finished"},
@@ -83,11 +73,11 @@ TEST(RunResume, FromEveryCheckpointGivesTheRowsOfAnUninterruptedRun) {
   for (const std::string at : {"prepared.h5", "unload_nu0.8000.h5", "unloaded.json", "state_nu0.8000.json",
                                "state_nu0.7200.json", "states.csv"}) {
     const fs::path out = base / ("after_" + at);
-    const int rc = run(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at);
+    const int rc = run_granmix(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at);
     ASSERT_NE(rc, 0) << at << ": the hook did not stop the run";
     ASSERT_TRUE(fs::exists(out / at) || fs::exists(out / "checkpoint" / at)) << at;
     EXPECT_FALSE(fs::exists(out / "run.json")) << at;
-    ASSERT_EQ(run(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
+    ASSERT_EQ(run_granmix(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
     // the resumed run says what it reuses (also with --quiet)
     const std::string said = slurp(out.string() + ".log");
     EXPECT_NE(said.find("resuming " + out.string() + " from "), std::string::npos) << at << ": " << said;
@@ -114,7 +104,7 @@ TEST(RunCli, OutPathsThatAreNotUtf8AreRefusedBeforeAnyWork) {
   const fs::path cfg = base / "run.toml";
   std::ofstream(cfg) << kConfig;
   const fs::path out = base / "bad\xff\xfe";
-  const int rc = run(cfg, out);
+  const int rc = run_granmix(cfg, out);
   EXPECT_NE(rc, 0);
   EXPECT_NE(slurp(out.string() + ".log").find("not valid UTF-8"), std::string::npos) << slurp(out.string() + ".log");
   EXPECT_FALSE(fs::exists(out)) << "refused before the run started";

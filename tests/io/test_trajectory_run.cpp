@@ -11,28 +11,19 @@
 #include <string>
 #include <vector>
 
+#include "support/cli_run.hpp"
 #include "granmix/trajectory.hpp"
 
 namespace fs = std::filesystem;
+
+using granmix::testing::run_granmix;
+using granmix::testing::slurp;
 
 namespace {
 
 const char* kConfig =
     "[mixture]\nn_a = 120\nn_b = 6\n[protocol]\nnu_states = [0.80]\nremove_fines_state = false\n"
     "bulk_modulus_crosscheck = false\n[output]\ntrajectory_every = 200\n";
-
-int run(const fs::path& cfg, const fs::path& out, const std::string& env = "") {
-  const std::string cmd = env + " " + GRANMIX_EXE + " run " + cfg.string() + " --out " + out.string() + " --quiet > " +
-                          out.string() + ".log 2>&1";
-  return std::system(cmd.c_str());
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 std::vector<double> positions(const fs::path& h5) {
   const hid_t f = H5Fopen(h5.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -56,7 +47,7 @@ TEST(TrajectoryRun, ResumedRunContinuesTheTrajectoryWithoutDuplicates) {
   const fs::path cfg = base / "run.toml";
   std::ofstream(cfg) << kConfig;
   const fs::path ref = base / "ref";
-  ASSERT_EQ(run(cfg, ref), 0) << slurp(ref.string() + ".log");
+  ASSERT_EQ(run_granmix(cfg, ref), 0) << slurp(ref.string() + ".log");
   const auto times = granmix::trajectory_frame_times((ref / "trajectory.h5").string());
   ASSERT_GE(times.size(), 10u);
   EXPECT_LT(times.front(), times[1] / 10);  // the gas, at the first p-V sample (after one step)
@@ -68,11 +59,11 @@ TEST(TrajectoryRun, ResumedRunContinuesTheTrajectoryWithoutDuplicates) {
   // the resumed run restarts that stage from its checkpoint and records its frames again
   for (const std::string at : {"unload_nu0.8000.h5", "prepared.h5"}) {
     const fs::path out = base / ("after_" + at);
-    ASSERT_NE(run(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at;
+    ASSERT_NE(run_granmix(cfg, out, "GRANMIX_TEST_KILL_AFTER=" + at), 0) << at;
     const auto partial = granmix::trajectory_frame_times((out / "trajectory.h5").string());
     EXPECT_GT(partial.size(), 1u) << at << ": frames recorded before the kill";
     EXPECT_LT(partial.size(), times.size()) << at;
-    ASSERT_EQ(run(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
+    ASSERT_EQ(run_granmix(cfg, out), 0) << at << ": " << slurp(out.string() + ".log");
     EXPECT_EQ(granmix::trajectory_frame_times((out / "trajectory.h5").string()), times) << at;
     EXPECT_EQ(positions(out / "trajectory.h5"), ref_pos) << at;
     EXPECT_EQ(slurp(out / "trajectory.xdmf"), slurp(ref / "trajectory.xdmf")) << at;
