@@ -96,7 +96,8 @@ check("longest run (min)", max(wall) / 60, 27, 0.5, "README.md", "takes 27 min")
 # the quick sweep (docs/data/perf/quick_sweep.log)
 log = open(os.path.join(root, "docs/data/perf/quick_sweep.log")).read()
 cpu = float(re.search(r"User time \(seconds\): ([0-9.]+)", log).group(1)) + float(re.search(r"System time \(seconds\): ([0-9.]+)", log).group(1))
-check("quick sweep CPU time (s)", cpu, 147.5, 0.05, "docs/data/perf/quick_sweep.log", "147.5 s")
+check("quick sweep CPU time (s)", cpu, 150.6, 0.05, "docs/data/perf/quick_sweep.log", "= 150.6 s")
+check("quick sweep CPU time in the README (s)", cpu, 151, 0.5, "README.md", "costs 151 s of CPU time")
 
 # the Hertz study (docs/data/hertz/runs.csv, rate.csv; scripts/hertz_study.py)
 import importlib.util
