@@ -17,12 +17,6 @@
 namespace granmix::cli {
 namespace {
 
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
-
 Register reg("load", "Load a state along a path (uniaxial, pure shear, isotropic) or to a target pressure", [](CLI::App& app) {
   add_threads_option(app);
   struct Opt {
@@ -67,11 +61,11 @@ Register reg("load", "Load a state along a path (uniaxial, pure shear, isotropic
       csv << "time,strain_xx,strain_yy,strain_zz,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,p,nu,"
              "kinetic_energy\n";
       for (const auto& r : rec) {
-        csv << num(r.time);
-        for (int k = 0; k < 3; ++k) csv << "," << num(r.strain[k]);
-        for (int k = 0; k < 3; ++k) csv << "," << num(r.stress[k][k]);
-        csv << "," << num(r.stress[0][1]) << "," << num(r.stress[0][2]) << "," << num(r.stress[1][2]) << ","
-            << num(r.pressure) << "," << num(r.nu) << "," << num(r.kinetic_energy) << "\n";
+        csv << exact_text(r.time);
+        for (int k = 0; k < 3; ++k) csv << "," << exact_text(r.strain[k]);
+        for (int k = 0; k < 3; ++k) csv << "," << exact_text(r.stress[k][k]);
+        csv << "," << exact_text(r.stress[0][1]) << "," << exact_text(r.stress[0][2]) << "," << exact_text(r.stress[1][2]) << ","
+            << exact_text(r.pressure) << "," << exact_text(r.nu) << "," << exact_text(r.kinetic_energy) << "\n";
       }
       const auto& e = rec.back();
       summary = {{"path", o->path}, {"samples", rec.size()}, {"strain", {e.strain.x, e.strain.y, e.strain.z}},
@@ -90,7 +84,7 @@ Register reg("load", "Load a state along a path (uniaxial, pure shear, isotropic
                                  gtext(r.nu) + "); nothing written");
       csv << "iteration,nu,p\n";
       for (std::size_t i = 0; i < r.history.size(); ++i)
-        csv << i << "," << num(r.history[i].first) << "," << num(r.history[i].second) << "\n";
+        csv << i << "," << exact_text(r.history[i].first) << "," << exact_text(r.history[i].second) << "\n";
       summary = {{"pressure_target", o->pressure}, {"p", r.pressure}, {"nu", r.nu}, {"iterations", r.iterations}};
     }
     write_file_atomically(o->out, csv.str());

@@ -28,8 +28,8 @@ std::string xdmf_text(const std::string& h5_file, const Snapshot& s) {
   const Vec3 L = s.box.lengths();
   std::ostringstream o;
   o << xml::header() << "    <Information Name=\"format\" Value=\"granmix-snapshot 2\"/>\n"
-    << "    <Information Name=\"box_lengths\" Value=\"" << xml::num(L.x) << " " << xml::num(L.y) << " "
-    << xml::num(L.z) << "\"/>\n"
+    << "    <Information Name=\"box_lengths\" Value=\"" << exact_text(L.x) << " " << exact_text(L.y) << " "
+    << exact_text(L.z) << "\"/>\n"
     << "    <Information Name=\"stage\" Value=\"" << xml::escape(s.stage) << "\"/>\n";
   xml::particle_grid(o, "    ", "particles", xml::escape(h5_file), s.size(), s.time, 0, 1, !s.velocity.empty());
   o << xml::footer();

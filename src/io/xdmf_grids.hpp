@@ -7,6 +7,7 @@
 #include <ostream>
 #include <string>
 
+#include "granmix/number_text.hpp"
 #include "granmix/vec3.hpp"
 
 namespace granmix::xml {
@@ -26,13 +27,6 @@ inline std::string escape(const std::string& s) {
     }
   }
   return out;
-}
-
-/// A double with every digit it has (%.17g: read back to the same value).
-inline std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
 }
 
 /// One frame of a (frames, n, 3) float64 dataset as an XDMF DataItem of n x 3 values, at `indent`.
@@ -70,7 +64,7 @@ inline void particle_grid(std::ostream& o, const std::string& indent, const std:
       << "\" Format=\"HDF\">" << file << ":" << dataset << "</DataItem>\n";
   };
   o << indent << "<Grid Name=\"" << escape(name) << "\" GridType=\"Uniform\">\n"
-    << in << "<Time Value=\"" << num(time) << "\"/>\n"
+    << in << "<Time Value=\"" << exact_text(time) << "\"/>\n"
     << in << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n";
   // Explicit connectivity 0 ... N-1 (one vertex cell per particle: the id dataset): without it
   // the XDMF 3 library (ParaView's Xdmf3 reader) makes no cells, and only Point Gaussian would
@@ -98,13 +92,13 @@ inline void box_grid(std::ostream& o, const std::string& indent, const std::stri
   const double x = L.x, y = L.y, z = L.z;
   const double c[8][3] = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0}, {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
   o << indent << "<Grid Name=\"" << escape(name) << "\" GridType=\"Uniform\">\n"
-    << in << "<Time Value=\"" << num(time) << "\"/>\n"
+    << in << "<Time Value=\"" << exact_text(time) << "\"/>\n"
     << in << "<Topology TopologyType=\"Hexahedron\" NumberOfElements=\"1\" NodesPerElement=\"8\">\n"
     << in2 << "<DataItem Dimensions=\"1 8\" NumberType=\"Int\" Precision=\"4\" Format=\"XML\">0 1 2 3 4 5 6 7</DataItem>\n"
     << in << "</Topology>\n"
     << in << "<Geometry GeometryType=\"XYZ\">\n"
     << in2 << "<DataItem Dimensions=\"8 3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">";
-  for (const auto& p : c) o << " " << num(p[0]) << " " << num(p[1]) << " " << num(p[2]);
+  for (const auto& p : c) o << " " << exact_text(p[0]) << " " << exact_text(p[1]) << " " << exact_text(p[2]);
   o << "</DataItem>\n" << in << "</Geometry>\n" << indent << "</Grid>\n";
 }
 

@@ -30,6 +30,7 @@
 
 #include "granmix/atomic_file.hpp"
 #include "granmix/lammps_data.hpp"
+#include "granmix/number_text.hpp"
 #include "granmix/mixture.hpp"
 #include "granmix/pv_curve.hpp"
 #include "granmix/version.hpp"
@@ -39,13 +40,6 @@ namespace fs = std::filesystem;
 
 namespace granmix {
 namespace {
-
-/// A number as the deck writes it: 17 significant digits, so LAMMPS reads back the same double.
-std::string g17(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
 
 struct Params {
   double k, gamma, gamma_b, r_a, r_min, dt, tc_aa, vsolid, skin;
@@ -57,22 +51,22 @@ struct Params {
 void setup(std::ostream& o, const Params& p, const std::string& data) {
   o << "units si\natom_style sphere\nboundary p p p\n"
     << "read_data " << data << "\n"
-    << "neighbor " << g17(p.skin) << (p.multi ? " multi" : " bin") << "\n"
+    << "neighbor " << exact_text(p.skin) << (p.multi ? " multi" : " bin") << "\n"
     << "neigh_modify delay 0 every 1 check yes\n"
     << (p.multi ? "comm_modify mode multi reduce/multi vel yes\n" : "comm_modify vel yes\n")
     << "pair_style granular\n"
-    << "pair_coeff * * hooke " << g17(p.k) << " " << g17(p.gamma)
+    << "pair_coeff * * hooke " << exact_text(p.k) << " " << exact_text(p.gamma)
     << " tangential linear_nohistory 0.0 0.0 damping velocity\n"
     << "fix nve all nve/sphere\n"
-    << "fix bgdamp all viscous " << g17(p.gamma_b) << "\n"
-    << "timestep " << g17(p.dt) << "\n"
+    << "fix bgdamp all viscous " << exact_text(p.gamma_b) << "\n"
+    << "timestep " << exact_text(p.dt) << "\n"
     << "compute pvir all pressure NULL virial\n"
     << "compute cz all contact/atom\n"
     << "compute zsum all reduce sum c_cz\n"
     << "compute pl all pair/local force\n"
     << "compute fsum all reduce sum c_pl\n"
-    << "variable nu equal " << g17(p.vsolid) << "/vol\n"
-    << "variable pn equal " << g17(2.0 * p.r_a / p.k) << "*c_pvir\n"
+    << "variable nu equal " << exact_text(p.vsolid) << "/vol\n"
+    << "variable pn equal " << exact_text(2.0 * p.r_a / p.k) << "*c_pvir\n"
     << "variable contacts equal c_zsum/2\n"
     << "variable fmean equal c_fsum/(v_contacts+(v_contacts==0))\n"
     << "thermo_style custom step time v_nu c_pvir v_pn ke v_contacts v_fmean\n"
@@ -82,13 +76,13 @@ void setup(std::ostream& o, const Params& p, const std::string& data) {
 /// Deformation to nu_target at the volumetric true strain rate `rate` (1/s), then a change_box
 /// onto nu_target exactly (as Driver::deform_to lands on its target).
 void deform_to(std::ostream& o, const Params& p, double nu_target, double rate, const std::string& what) {
-  o << "# " << what << ": to nu = " << g17(nu_target) << "\n"
-    << "variable nsteps equal round(abs(ln(" << g17(nu_target) << "/v_nu))/" << g17(rate * p.dt) << ")\n"
-    << "variable trate equal (" << g17(rate / 3.0) << ")*(1-2*(v_nu<" << g17(nu_target) << "))\n"
+  o << "# " << what << ": to nu = " << exact_text(nu_target) << "\n"
+    << "variable nsteps equal round(abs(ln(" << exact_text(nu_target) << "/v_nu))/" << exact_text(rate * p.dt) << ")\n"
+    << "variable trate equal (" << exact_text(rate / 3.0) << ")*(1-2*(v_nu<" << exact_text(nu_target) << "))\n"
     << "fix def all deform 1 x trate ${trate} y trate ${trate} z trate ${trate} remap x\n"
     << "run ${nsteps}\n"
     << "unfix def\n"
-    << "variable s equal (v_nu/" << g17(nu_target) << ")^(1.0/3.0)\n"
+    << "variable s equal (v_nu/" << exact_text(nu_target) << ")^(1.0/3.0)\n"
     << "change_box all x scale $(v_s:%.17g) y scale $(v_s:%.17g) z scale $(v_s:%.17g) remap\n";
 }
 
@@ -100,7 +94,7 @@ void fire(std::ostream& o, double tol, long long max_steps) {
   for (int pass = 0; pass < 2; ++pass)
     o << "velocity all set 0.0 0.0 0.0\n"
       << "run 0 post no\n"
-      << "variable ftol equal " << g17(tol) << "*$(v_fmean:%.17g)\n"
+      << "variable ftol equal " << exact_text(tol) << "*$(v_fmean:%.17g)\n"
       << "min_style fire\n"
       << "min_modify norm max\n"
       << "minimize 0.0 ${ftol} " << max_steps << " " << max_steps << "\n";
@@ -133,10 +127,10 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
     throw std::invalid_argument("lammps-deck: material.law = \"" + mat.law +
                                 "\": the deck writes the linear spring-dashpot law only (pair granular hooke)");
   if (mat.frictional())
-    throw std::invalid_argument("lammps-deck: material.friction = " + g17(mat.friction) +
+    throw std::invalid_argument("lammps-deck: material.friction = " + exact_text(mat.friction) +
                                 ": the deck writes frictionless contacts only (no tangential history)");
   if (P.mass_scaling != 1.0)
-    throw std::invalid_argument("lammps-deck: protocol.mass_scaling = " + g17(P.mass_scaling) +
+    throw std::invalid_argument("lammps-deck: protocol.mass_scaling = " + exact_text(P.mass_scaling) +
                                 ": the deck runs the paper's physics only (mass_scaling = 1)");
   if (P.relax_method != "fire")
     throw std::invalid_argument("lammps-deck: protocol.relax_method = \"" + P.relax_method +
@@ -176,14 +170,14 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
 
   std::ostringstream o;
   o << "# LAMMPS deck written by granmix " << version() << " (granmix lammps-deck): granmix's protocol with\n"
-    << "# granmix's physics for N_A = " << M.n_a << ", N_B = " << M.n_b << " (r_B/r_A = " << g17(M.size_ratio())
+    << "# granmix's physics for N_A = " << M.n_a << ", N_B = " << M.n_b << " (r_B/r_A = " << exact_text(M.size_ratio())
     << "), seed " << M.seed << ".\n"
     << "# Run: mpirun -np 2 lmp -in in." << name << "   (in this directory; reads " << kLammpsGasFile << ")\n"
     << "# Writes " << kLammpsPvFile << " (step time nu P p_n on the unloading), state_<nu>.data (each relaxed\n"
     << "# state; its title records the material for granmix import-lammps), state_<nu>.txt (its\n"
     << "# bulk-modulus probe) and " << kLammpsDoneFile << " at the end.\n"
-    << "# t_c(AA) = " << g17(deck.tc_aa) << " s, dt = " << g17(P.dt_fraction) << " min t_c = " << g17(deck.dt)
-    << " s, volumetric strain rate " << g17(rate) << " 1/s.\n\n";
+    << "# t_c(AA) = " << exact_text(deck.tc_aa) << " s, dt = " << exact_text(P.dt_fraction) << " min t_c = " << exact_text(deck.dt)
+    << " s, volumetric strain rate " << exact_text(rate) << " 1/s.\n\n";
   setup(o, p, kLammpsGasFile);
   o << "thermo " << pv_every << "\n\n"
     << "# mixing of the gas at nu_init\n"
@@ -202,22 +196,22 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
   // below nu_0 in steps of 0.005 while p_n stays above the jamming threshold (run.cpp)
   const int below = std::max(0, int(std::floor((P.nu_0 - 0.5) / 0.005 - 1e-9)));
   if (below > 0) {
-  o << "# a small or fine-rich packing can jam below nu_0: unload on while p_n >= " << g17(kJammingThreshold) << "\n"
+  o << "# a small or fine-rich packing can jam below nu_0: unload on while p_n >= " << exact_text(kJammingThreshold) << "\n"
     << "label below\n"
     << "variable j loop " << below << "\n"
-    << "if \"${pn} < " << g17(kJammingThreshold) << "\" then \"jump SELF unloaded\"\n"
-    << "variable target equal " << g17(P.nu_0) << "-0.005*${j}\n";
+    << "if \"${pn} < " << exact_text(kJammingThreshold) << "\" then \"jump SELF unloaded\"\n"
+    << "variable target equal " << exact_text(P.nu_0) << "-0.005*${j}\n";
   {
-    o << "variable nsteps equal round(abs(ln(v_target/v_nu))/" << g17(rate * p.dt) << ")\n"
-      << "fix def all deform 1 x trate " << g17(rate / 3.0) << " y trate " << g17(rate / 3.0) << " z trate "
-      << g17(rate / 3.0) << " remap x\n"
+    o << "variable nsteps equal round(abs(ln(v_target/v_nu))/" << exact_text(rate * p.dt) << ")\n"
+      << "fix def all deform 1 x trate " << exact_text(rate / 3.0) << " y trate " << exact_text(rate / 3.0) << " z trate "
+      << exact_text(rate / 3.0) << " remap x\n"
       << "run ${nsteps}\nunfix def\n";
   }
   // one sampling interval further, so that a sample lies beyond the crossing that stopped
   // the loop (granmix keeps unloading until its samples cross)
   o << "next j\njump SELF below\nlabel unloaded\n"
-    << "fix def all deform 1 x trate " << g17(rate / 3.0) << " y trate " << g17(rate / 3.0) << " z trate "
-    << g17(rate / 3.0) << " remap x\n"
+    << "fix def all deform 1 x trate " << exact_text(rate / 3.0) << " y trate " << exact_text(rate / 3.0) << " z trate "
+    << exact_text(rate / 3.0) << " remap x\n"
     << "run " << pv_every << "\nunfix def\n";
   }
   o << "unfix pv\n\n";
@@ -226,7 +220,7 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
     const std::string tag = nu_tag(nu);
     const double dnu = P.dnu;  // dnu_rel nu with dnu_rel = dnu / nu (run.cpp)
     const double sc = std::cbrt(nu / (nu + dnu));
-    o << "# ---- state nu = " << tag << ": FIRE, write, perturbation nu -> nu + " << g17(dnu) << ", FIRE ----\n"
+    o << "# ---- state nu = " << tag << ": FIRE, write, perturbation nu -> nu + " << exact_text(dnu) << ", FIRE ----\n"
       << "clear\n";
     setup(o, p, "capture_" + tag + ".data");
     o << "thermo " << fire_max << "\n";
@@ -235,12 +229,12 @@ LammpsDeck make_lammps_deck(const RunConfig& cfg, const std::string& name) {
       << "variable nu0 equal $(v_nu:%.17g)\n"
       << "variable c0 equal $(v_contacts:%.17g)\n";
     write_state(o, lammps_state_file(nu), "granmix lammps-deck relaxed state nu=" + tag + "; " + record);
-    o << "change_box all x scale " << g17(sc) << " y scale " << g17(sc) << " z scale " << g17(sc) << " remap\n";
+    o << "change_box all x scale " << exact_text(sc) << " y scale " << exact_text(sc) << " z scale " << exact_text(sc) << " remap\n";
     fire(o, P.relax_force_tol, fire_max);
     o << "variable P1 equal $(c_pvir:%.17g)\n"
-      << "variable K equal " << g17(2.0 * M.r_a / mat.stiffness) << "*${nu0}*(${P1}-${P0})/" << g17(dnu) << "\n"
+      << "variable K equal " << exact_text(2.0 * M.r_a / mat.stiffness) << "*${nu0}*(${P1}-${P0})/" << exact_text(dnu) << "\n"
       << "print \"# nu P P_perturbed dnu p_n K contacts\" file " << lammps_probe_file(nu) << " screen no\n"
-      << "print \"${nu0} ${P0} ${P1} " << g17(dnu) << " $(" << g17(2.0 * M.r_a / mat.stiffness)
+      << "print \"${nu0} ${P0} ${P1} " << exact_text(dnu) << " $(" << exact_text(2.0 * M.r_a / mat.stiffness)
       << "*v_P0:%.17g) $(v_K:%.17g) ${c0}\" append " << lammps_probe_file(nu) << " screen no\n\n";
   }
   o << "print \"finished\" file " << kLammpsDoneFile << " screen no\n";
