@@ -31,9 +31,11 @@ StaticResidual static_residual(System& sys) {
     for (const auto& o : ov) {
       if (!keep[o.i] || !keep[o.j]) continue;
       const double fn = law.elastic_force(o.overlap, o.r_eff);
-      const Vec3 F = (fn / o.l) * o.d;
-      f[o.i] += F;
-      f[o.j] -= F;
+      if (!frictional) {  // a frictional system's balance is its own total force (below)
+        const Vec3 F = (fn / o.l) * o.d;
+        f[o.i] += F;
+        f[o.j] -= F;
+      }
       fsum += fn;
       ++nc;
     }
